@@ -1,0 +1,743 @@
+//! Levenberg–Marquardt and Gauss–Newton over a [`Graph`].
+
+use std::time::{Duration, Instant};
+
+use crate::edge::{Derivatives, Jacobians, Vertices};
+use crate::error::{Error, NonFiniteKind};
+use crate::graph::Graph;
+use crate::kernel::robustify;
+use crate::linear::{Backend, Block, BlockPattern, DENSE_MAX_DIM, LinearSolver, LinearSolverKind};
+use crate::vertex::DynVertex;
+
+/// The iteration scheme.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    /// Levenberg–Marquardt with Nielsen's damping update, as g2o's
+    /// `OptimizationAlgorithmLevenberg`:
+    /// solve `(H + lambda I) delta = -g`; with the gain ratio
+    /// `rho = (F(x) - F(x + delta)) / (delta^T (lambda delta - g))`,
+    /// accept if `rho > 0` and set `lambda *= max(1/3, 1 - (2 rho - 1)^3)`, `nu = 2`;
+    /// otherwise reject, `lambda *= nu`, `nu *= 2`.
+    /// The initial `lambda` is `tau * max(diag H)`.
+    #[default]
+    LevenbergMarquardt,
+    /// Gauss–Newton: `H delta = -g`, every step accepted. A singular `H` (an
+    /// unconstrained gauge) is damped by `1e-9 * max(diag H)`, growing tenfold
+    /// until the factorization succeeds, and counted in the report.
+    GaussNewton,
+}
+
+/// Options of [`optimize`]. Every field has a documented default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    /// Default: [`Algorithm::LevenbergMarquardt`].
+    pub algorithm: Algorithm,
+    /// Stop after this many iterations (a report, not an error). Default: `100`.
+    pub max_iterations: usize,
+    /// Stop when the cost falls below this. Default: `0.0`.
+    pub abs_cost_tol: f64,
+    /// Stop when an accepted step lowers the cost by less than this fraction.
+    /// Default: `1e-6`.
+    pub rel_cost_tol: f64,
+    /// Stop when `|delta| <= step_tol * (|x| + step_tol)`, `x` the tangent
+    /// increments so far. Default: `1e-10`.
+    pub step_tol: f64,
+    /// Stop when `max |g_i| <= gradient_tol`. Default: `1e-12`.
+    pub gradient_tol: f64,
+    /// LM: initial `lambda = tau * max(diag H)`. Default: `1e-10`.
+    ///
+    /// g2o uses `1e-5`; on the standard pose graphs that damps the soft, long
+    /// chain modes so much that LM needs 29 iterations on M3500 where `1e-10`
+    /// needs 6 (docs/graphopt.md has the measurement). A step that raises the
+    /// cost is still rejected and `lambda` grows by Nielsen's rule, so a poor
+    /// start costs iterations, not correctness.
+    pub tau: f64,
+    /// LM: give up after this many consecutive rejected steps. Default: `10`.
+    pub max_rejections: usize,
+    /// Default: [`LinearSolver::Auto`].
+    pub linear_solver: LinearSolver,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            algorithm: Algorithm::default(),
+            max_iterations: 100,
+            abs_cost_tol: 0.0,
+            rel_cost_tol: 1e-6,
+            step_tol: 1e-10,
+            gradient_tol: 1e-12,
+            tau: 1e-10,
+            max_rejections: 10,
+            linear_solver: LinearSolver::Auto,
+        }
+    }
+}
+
+/// Why the optimizer stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Termination {
+    /// The cost fell below [`Params::abs_cost_tol`].
+    AbsoluteCost,
+    /// An accepted step gained less than [`Params::rel_cost_tol`].
+    RelativeCost,
+    /// The step fell below [`Params::step_tol`].
+    StepSize,
+    /// The gradient fell below [`Params::gradient_tol`].
+    Gradient,
+    /// [`Params::max_iterations`] was reached.
+    MaxIterations,
+    /// LM: [`Params::max_rejections`] steps in a row raised the cost: the state
+    /// is (numerically) a local minimum.
+    NoImprovement,
+    /// Every vertex is fixed, or no edge touches a free vertex.
+    NothingToOptimize,
+}
+
+/// What an optimization did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// `sum e^T Omega e` before (no robust kernel: g2o's `chi2`).
+    pub initial_chi2: f64,
+    /// `sum e^T Omega e` after.
+    pub final_chi2: f64,
+    /// The minimized cost `sum rho(e^T Omega e)` before.
+    pub initial_cost: f64,
+    /// The minimized cost after.
+    pub final_cost: f64,
+    /// Linearizations performed (accepted steps, for LM).
+    pub iterations: usize,
+    /// Steps tried and rejected (LM).
+    pub rejected_steps: usize,
+    /// Factorizations that failed and were retried with more damping.
+    pub failed_factorizations: usize,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Which linear solver ran.
+    pub linear_solver: LinearSolverKind,
+    /// Wall time of the whole call, including structure analysis if it ran.
+    pub elapsed: Duration,
+}
+
+/// Cached structure and buffers for optimizing one graph repeatedly.
+///
+/// Building it analyzes the graph (which vertices are free, the block pattern of
+/// `H`, the fill-reducing ordering and the symbolic factorization); each call of
+/// [`Workspace::optimize`] then allocates nothing. If the graph's structure
+/// changed (a vertex or edge added, a vertex fixed or freed) the workspace
+/// rebuilds itself.
+#[derive(Debug)]
+pub struct Workspace {
+    identity: (u64, u64),
+    solver_choice: LinearSolver,
+    /// Free index of each vertex, `u32::MAX` if fixed.
+    free_index: Vec<u32>,
+    /// Vertex index of each free vertex.
+    free_vertices: Vec<u32>,
+    pattern: BlockPattern,
+    /// Per edge: start into `jac_offsets` (m + 1 entries) and into `pairs`.
+    edge_jac: Vec<usize>,
+    jac_offsets: Vec<usize>,
+    edge_pairs: Vec<usize>,
+    pairs: Vec<Pair>,
+    /// Relevant edges (touching at least one free vertex).
+    active_edges: Vec<u32>,
+    blocks: Vec<f64>,
+    diag_pos: Vec<usize>,
+    diag: Vec<f64>,
+    gradient: Vec<f64>,
+    step: Vec<f64>,
+    residual: Vec<f64>,
+    weighted: Vec<f64>,
+    jacobian: Vec<f64>,
+    weighted_jacobian: Vec<f64>,
+    probe_residual: Vec<f64>,
+    backups: Vec<Box<dyn DynVertex>>,
+    probes: Vec<Box<dyn DynVertex>>,
+    pub(crate) backend: Backend,
+}
+
+/// A pair of an edge's vertices whose block `J_row^T Omega J_col` goes to `block`.
+#[derive(Clone, Copy, Debug)]
+struct Pair {
+    row: u16,
+    col: u16,
+    block: u32,
+}
+
+/// Optimizes `graph` in place.
+///
+/// This builds a [`Workspace`] each call; to optimize the same graph many times
+/// (e.g. once per video frame), keep a [`Workspace`] and call
+/// [`Workspace::optimize`].
+///
+/// # Errors
+///
+/// [`Error::EmptyGraph`] for a graph without vertices, [`Error::NonFinite`] if
+/// an edge's residual or Jacobian is NaN or infinite at an accepted state (the
+/// graph is left at the last finite state).
+///
+/// # Examples
+///
+/// ```
+/// use graphopt::{Graph, Params, Se2, edges::EdgeSe2, optimize};
+/// use nalgebra::Matrix3;
+///
+/// let mut graph = Graph::new();
+/// let a = graph.add_vertex(Se2::identity());
+/// let b = graph.add_vertex(Se2::new(0.5, 0.1, 0.2));
+/// graph.set_fixed(a, true);
+/// graph.add_edge(EdgeSe2::new(a, b, Se2::new(1.0, 0.0, 0.0), Matrix3::identity()))?;
+/// let report = optimize(&mut graph, &Params::default())?;
+/// assert!(report.final_chi2 < 1e-12);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn optimize(graph: &mut Graph, params: &Params) -> Result<Report, Error> {
+    let start = Instant::now();
+    let mut ws = Workspace::new(graph, params.linear_solver)?;
+    let mut report = ws.optimize(graph, params)?;
+    report.elapsed = start.elapsed();
+    Ok(report)
+}
+
+impl Workspace {
+    /// Analyzes `graph`'s structure for the given linear solver.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::EmptyGraph`] for a graph without vertices.
+    pub fn new(graph: &Graph, solver: LinearSolver) -> Result<Self, Error> {
+        if graph.vertex_count() == 0 {
+            return Err(Error::EmptyGraph);
+        }
+        let nv = graph.vertex_count();
+        let mut free_index = vec![u32::MAX; nv];
+        let mut free_vertices = Vec::new();
+        let mut offsets = vec![0usize];
+        for (v, (free, &fixed)) in free_index.iter_mut().zip(&graph.fixed).enumerate() {
+            if !fixed {
+                *free = free_vertices.len() as u32;
+                free_vertices.push(v as u32);
+                offsets.push(offsets.last().copied().unwrap_or(0) + graph.values[v].dim());
+            }
+        }
+        let nf = free_vertices.len();
+
+        // Blocks: diagonal ones first, then off-diagonal ones in order of appearance.
+        let mut blocks = Vec::new();
+        let mut len = 0usize;
+        let mut diagonal = Vec::with_capacity(nf);
+        for f in 0..nf {
+            let d = offsets[f + 1] - offsets[f];
+            diagonal.push(blocks.len() as u32);
+            blocks.push(Block { row: f as u32, col: f as u32, start: len });
+            len += d * d;
+        }
+        let mut off_diag = std::collections::BTreeMap::<(u32, u32), u32>::new();
+        let mut edge_jac = Vec::with_capacity(graph.edge_count() + 1);
+        let mut jac_offsets = Vec::new();
+        let mut edge_pairs = Vec::with_capacity(graph.edge_count() + 1);
+        let mut pairs = Vec::new();
+        let mut active_edges = Vec::new();
+        let (mut max_dim, mut max_jac) = (0usize, 0usize);
+        for (e, edge) in graph.edges.iter().enumerate() {
+            let dim = edge.dim();
+            let ids = edge.vertices();
+            edge_jac.push(jac_offsets.len());
+            edge_pairs.push(pairs.len());
+            let mut acc = 0usize;
+            jac_offsets.push(0);
+            for id in ids {
+                acc += dim * graph.values[id.index()].dim();
+                jac_offsets.push(acc);
+            }
+            max_dim = max_dim.max(dim);
+            max_jac = max_jac.max(acc);
+            let mut any_free = false;
+            for (k, a) in ids.iter().enumerate() {
+                let fa = free_index[a.index()];
+                if fa == u32::MAX {
+                    continue;
+                }
+                any_free = true;
+                for (l, b) in ids.iter().enumerate().skip(k) {
+                    let fb = free_index[b.index()];
+                    if fb == u32::MAX {
+                        continue;
+                    }
+                    let (row, col, r, c) = if fa <= fb { (k, l, fa, fb) } else { (l, k, fb, fa) };
+                    let block = if r == c {
+                        diagonal[r as usize]
+                    } else {
+                        *off_diag.entry((r, c)).or_insert_with(|| {
+                            let dr = offsets[r as usize + 1] - offsets[r as usize];
+                            let dc = offsets[c as usize + 1] - offsets[c as usize];
+                            blocks.push(Block { row: r, col: c, start: len });
+                            len += dr * dc;
+                            (blocks.len() - 1) as u32
+                        })
+                    };
+                    pairs.push(Pair { row: row as u16, col: col as u16, block });
+                }
+            }
+            if any_free {
+                active_edges.push(e as u32);
+            }
+        }
+        edge_jac.push(jac_offsets.len());
+        edge_pairs.push(pairs.len());
+
+        let pattern = BlockPattern { offsets, blocks, diagonal, len };
+        let n = pattern.dim();
+        let kind = match solver {
+            LinearSolver::Dense => LinearSolverKind::Dense,
+            LinearSolver::Sparse => LinearSolverKind::Sparse,
+            LinearSolver::Auto if n <= DENSE_MAX_DIM => LinearSolverKind::Dense,
+            LinearSolver::Auto => LinearSolverKind::Sparse,
+        };
+        let backend =
+            Backend::new(&pattern, kind).map_err(|message| Error::Parse { line: 0, message })?;
+        let diag_pos = pattern.diagonal_positions();
+        let backups = free_vertices.iter().map(|&v| graph.values[v as usize].clone_box()).collect();
+        let probes = graph.values.iter().map(|v| v.clone_box()).collect();
+        Ok(Self {
+            identity: graph.identity(),
+            solver_choice: solver,
+            free_index,
+            free_vertices,
+            blocks: vec![0.0; pattern.len],
+            pattern,
+            edge_jac,
+            jac_offsets,
+            edge_pairs,
+            pairs,
+            active_edges,
+            diag: vec![0.0; n],
+            diag_pos,
+            gradient: vec![0.0; n],
+            step: vec![0.0; n],
+            residual: vec![0.0; max_dim],
+            weighted: vec![0.0; max_dim],
+            jacobian: vec![0.0; max_jac],
+            weighted_jacobian: vec![0.0; max_jac],
+            probe_residual: vec![0.0; 2 * max_dim],
+            backups,
+            probes,
+            backend,
+        })
+    }
+
+    /// The number of scalar unknowns.
+    pub fn dim(&self) -> usize {
+        self.pattern.dim()
+    }
+
+    /// The linear solver this workspace uses.
+    pub fn linear_solver(&self) -> LinearSolverKind {
+        self.backend.kind()
+    }
+
+    /// Optimizes `graph` in place, reusing the cached structure.
+    ///
+    /// # Errors
+    ///
+    /// As [`optimize`].
+    pub fn optimize(&mut self, graph: &mut Graph, params: &Params) -> Result<Report, Error> {
+        let start = Instant::now();
+        if graph.identity() != self.identity {
+            *self = Workspace::new(graph, self.solver_choice)?;
+        }
+        let mut report = match params.algorithm {
+            Algorithm::LevenbergMarquardt => self.levenberg_marquardt(graph, params)?,
+            Algorithm::GaussNewton => self.gauss_newton(graph, params)?,
+        };
+        report.elapsed = start.elapsed();
+        Ok(report)
+    }
+
+    fn empty_report(&self, chi2: f64, cost: f64, termination: Termination) -> Report {
+        Report {
+            initial_chi2: chi2,
+            final_chi2: chi2,
+            initial_cost: cost,
+            final_cost: cost,
+            iterations: 0,
+            rejected_steps: 0,
+            failed_factorizations: 0,
+            termination,
+            linear_solver: self.backend.kind(),
+            elapsed: Duration::ZERO,
+        }
+    }
+
+    fn levenberg_marquardt(&mut self, graph: &mut Graph, params: &Params) -> Result<Report, Error> {
+        let (mut chi2, mut cost) = self.linearize(graph, 0)?;
+        let mut report = self.empty_report(chi2, cost, Termination::MaxIterations);
+        if self.dim() == 0 || self.active_edges.is_empty() {
+            report.termination = Termination::NothingToOptimize;
+            return Ok(report);
+        }
+        let max_diag = self.diag.iter().fold(0.0f64, |m, &d| m.max(d.abs()));
+        let mut lambda = params.tau * max_diag.max(1e-12);
+        let mut nu = 2.0;
+        let mut x_norm = 0.0f64;
+        let mut iteration = 0;
+        loop {
+            if cost <= params.abs_cost_tol {
+                report.termination = Termination::AbsoluteCost;
+                break;
+            }
+            if self.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) <= params.gradient_tol {
+                report.termination = Termination::Gradient;
+                break;
+            }
+            if iteration >= params.max_iterations {
+                report.termination = Termination::MaxIterations;
+                break;
+            }
+            iteration += 1;
+            let mut rejections = 0;
+            let mut accepted = false;
+            let mut stop = None;
+            while rejections < params.max_rejections {
+                for (s, g) in self.step.iter_mut().zip(&self.gradient) {
+                    *s = -g;
+                }
+                if !self.backend.solve(&self.diag, lambda, &mut self.step) {
+                    report.failed_factorizations += 1;
+                    lambda *= nu;
+                    nu *= 2.0;
+                    rejections += 1;
+                    continue;
+                }
+                let step_norm = self.step.iter().map(|s| s * s).sum::<f64>().sqrt();
+                if step_norm <= params.step_tol * (x_norm + params.step_tol) {
+                    stop = Some(Termination::StepSize);
+                    break;
+                }
+                let predicted: f64 =
+                    self.step.iter().zip(&self.gradient).map(|(d, g)| d * (lambda * d - g)).sum();
+                self.save_and_apply(graph);
+                let new_cost = self.cost(graph);
+                let rho = (cost - new_cost) / predicted;
+                if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
+                    let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                    lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                    nu = 2.0;
+                    x_norm += step_norm;
+                    accepted = true;
+                    if gain < params.rel_cost_tol {
+                        stop = Some(Termination::RelativeCost);
+                    }
+                    break;
+                }
+                self.restore(graph);
+                report.rejected_steps += 1;
+                rejections += 1;
+                lambda *= nu;
+                nu *= 2.0;
+            }
+            if accepted {
+                report.iterations = iteration;
+                (chi2, cost) = self.linearize(graph, iteration)?;
+            }
+            if let Some(t) = stop {
+                report.termination = t;
+                break;
+            }
+            if !accepted {
+                report.termination = Termination::NoImprovement;
+                break;
+            }
+        }
+        report.final_chi2 = chi2;
+        report.final_cost = cost;
+        Ok(report)
+    }
+
+    fn gauss_newton(&mut self, graph: &mut Graph, params: &Params) -> Result<Report, Error> {
+        let (mut chi2, mut cost) = self.linearize(graph, 0)?;
+        let mut report = self.empty_report(chi2, cost, Termination::MaxIterations);
+        if self.dim() == 0 || self.active_edges.is_empty() {
+            report.termination = Termination::NothingToOptimize;
+            return Ok(report);
+        }
+        let mut x_norm = 0.0f64;
+        for iteration in 1..=params.max_iterations {
+            if cost <= params.abs_cost_tol {
+                report.termination = Termination::AbsoluteCost;
+                break;
+            }
+            if self.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) <= params.gradient_tol {
+                report.termination = Termination::Gradient;
+                break;
+            }
+            let max_diag = self.diag.iter().fold(0.0f64, |m, &d| m.max(d.abs())).max(1e-12);
+            let mut lambda = 0.0;
+            loop {
+                for (s, g) in self.step.iter_mut().zip(&self.gradient) {
+                    *s = -g;
+                }
+                if self.backend.solve(&self.diag, lambda, &mut self.step) {
+                    break;
+                }
+                report.failed_factorizations += 1;
+                lambda = if lambda == 0.0 { 1e-9 * max_diag } else { lambda * 10.0 };
+                if lambda > 1e12 * max_diag {
+                    report.termination = Termination::NoImprovement;
+                    report.final_chi2 = chi2;
+                    report.final_cost = cost;
+                    return Ok(report);
+                }
+            }
+            let step_norm = self.step.iter().map(|s| s * s).sum::<f64>().sqrt();
+            if step_norm <= params.step_tol * (x_norm + params.step_tol) {
+                report.termination = Termination::StepSize;
+                break;
+            }
+            x_norm += step_norm;
+            self.save_and_apply(graph);
+            let previous = cost;
+            match self.linearize(graph, iteration) {
+                Ok(v) => (chi2, cost) = v,
+                Err(e) => {
+                    self.restore(graph);
+                    return Err(e);
+                }
+            }
+            report.iterations = iteration;
+            if ((previous - cost) / previous.max(f64::MIN_POSITIVE)).abs() < params.rel_cost_tol {
+                report.termination = Termination::RelativeCost;
+                break;
+            }
+        }
+        report.final_chi2 = chi2;
+        report.final_cost = cost;
+        Ok(report)
+    }
+
+    /// Saves every free vertex and moves it by its part of `step`.
+    fn save_and_apply(&mut self, graph: &mut Graph) {
+        for (f, &v) in self.free_vertices.iter().enumerate() {
+            let value = &mut graph.values[v as usize];
+            self.backups[f].copy_from(&**value);
+            let (a, b) = (self.pattern.offsets[f], self.pattern.offsets[f + 1]);
+            value.oplus_dyn(&self.step[a..b]);
+        }
+    }
+
+    fn restore(&mut self, graph: &mut Graph) {
+        for (f, &v) in self.free_vertices.iter().enumerate() {
+            graph.values[v as usize].copy_from(&*self.backups[f]);
+        }
+    }
+
+    /// `sum rho(e^T Omega e)` at the current state; infinite if any edge is not finite.
+    fn cost(&mut self, graph: &Graph) -> f64 {
+        let vertices = Vertices::new(&graph.values);
+        let mut total = 0.0;
+        for &e in &self.active_edges {
+            let edge = &graph.edges[e as usize];
+            let dim = edge.dim();
+            let r = &mut self.residual[..dim];
+            edge.residual(&vertices, r);
+            let w = &mut self.weighted[..dim];
+            edge.information().apply(r, w);
+            let s: f64 = r.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
+            let (rho, _) = robustify(graph.kernels[e as usize].as_ref(), s);
+            total += rho;
+        }
+        if total.is_finite() { total } else { f64::INFINITY }
+    }
+
+    /// Builds `H` (block storage, loaded into the backend), `g` and the diagonal;
+    /// returns `(chi2, cost)` over all edges that touch a free vertex.
+    fn linearize(&mut self, graph: &Graph, iteration: usize) -> Result<(f64, f64), Error> {
+        self.blocks.fill(0.0);
+        self.gradient.fill(0.0);
+        let mut chi2 = 0.0;
+        let mut cost = 0.0;
+        for &e in &self.active_edges {
+            let e = e as usize;
+            let edge = &*graph.edges[e];
+            let dim = edge.dim();
+            let ids = edge.vertices();
+            let offs = &self.jac_offsets[self.edge_jac[e]..self.edge_jac[e + 1]];
+            let jac_len = offs[ids.len()];
+            let vertices = Vertices::new(&graph.values);
+
+            let r = &mut self.residual[..dim];
+            edge.residual(&vertices, r);
+            if r.iter().any(|x| !x.is_finite()) {
+                return Err(Error::NonFinite { edge: e, iteration, what: NonFiniteKind::Residual });
+            }
+            let jac = &mut self.jacobian[..jac_len];
+            jac.fill(0.0);
+            let derivs =
+                edge.jacobians(&vertices, &mut Jacobians { data: jac, offsets: offs, rows: dim });
+            if derivs == Derivatives::Numeric {
+                numeric_jacobians(
+                    edge,
+                    &graph.values,
+                    &mut self.probes,
+                    &self.free_index,
+                    offs,
+                    jac,
+                    &mut self.probe_residual,
+                );
+            }
+            if jac.iter().any(|x| !x.is_finite()) {
+                return Err(Error::NonFinite { edge: e, iteration, what: NonFiniteKind::Jacobian });
+            }
+
+            let info = edge.information();
+            let wr = &mut self.weighted[..dim];
+            info.apply(r, wr);
+            let s: f64 = r.iter().zip(wr.iter()).map(|(a, b)| a * b).sum();
+            let (rho, weight) = robustify(graph.kernels[e].as_ref(), s);
+            chi2 += s;
+            cost += rho;
+
+            // weight * Omega * J for every free vertex of the edge. The diagonal
+            // kinds of information scale rows; a full one multiplies.
+            let wj = &mut self.weighted_jacobian[..jac_len];
+            for (k, id) in ids.iter().enumerate() {
+                if self.free_index[id.index()] == u32::MAX {
+                    continue;
+                }
+                let d = (offs[k + 1] - offs[k]) / dim.max(1);
+                let block = &jac[offs[k]..offs[k + 1]];
+                let wblock = &mut wj[offs[k]..offs[k + 1]];
+                weight_jacobian(&info, block, wblock, dim, d, weight);
+                // g_k += weight J_k^T Omega r.
+                let f = self.free_index[id.index()] as usize;
+                let g = &mut self.gradient[self.pattern.offsets[f]..self.pattern.offsets[f + 1]];
+                for (row, wr) in wr.iter().enumerate() {
+                    let jr = &block[row * d..(row + 1) * d];
+                    for (gc, jc) in g.iter_mut().zip(jr) {
+                        *gc += weight * jc * wr;
+                    }
+                }
+            }
+            // H_(row, col) += J_row^T (weight Omega J_col).
+            for p in &self.pairs[self.edge_pairs[e]..self.edge_pairs[e + 1]] {
+                let (kr, kc) = (p.row as usize, p.col as usize);
+                let dr = (offs[kr + 1] - offs[kr]) / dim.max(1);
+                let dc = (offs[kc + 1] - offs[kc]) / dim.max(1);
+                let jr = &jac[offs[kr]..offs[kr + 1]];
+                let wc = &wj[offs[kc]..offs[kc + 1]];
+                let start = self.pattern.blocks[p.block as usize].start;
+                let h = &mut self.blocks[start..start + dr * dc];
+                for row in 0..dim {
+                    let jrow = &jr[row * dr..(row + 1) * dr];
+                    let wrow = &wc[row * dc..(row + 1) * dc];
+                    for (j, &w) in wrow.iter().enumerate() {
+                        let hcol = &mut h[j * dr..(j + 1) * dr];
+                        for (hv, &jv) in hcol.iter_mut().zip(jrow) {
+                            *hv += jv * w;
+                        }
+                    }
+                }
+                // A diagonal pair is accumulated in full (it is symmetric).
+            }
+        }
+        for (d, &p) in self.diag.iter_mut().zip(&self.diag_pos) {
+            *d = self.blocks[p];
+        }
+        self.backend.load(&self.blocks);
+        Ok((chi2, cost))
+    }
+}
+
+/// `wblock = weight * Omega * block` for a row-major `dim x d` block.
+#[inline]
+fn weight_jacobian(
+    info: &crate::edge::Information<'_>,
+    block: &[f64],
+    wblock: &mut [f64],
+    dim: usize,
+    d: usize,
+    weight: f64,
+) {
+    use crate::edge::Information;
+    match *info {
+        Information::Identity | Information::Scalar(_) => {
+            let w = if let Information::Scalar(s) = *info { s * weight } else { weight };
+            for (o, j) in wblock.iter_mut().zip(block) {
+                *o = w * j;
+            }
+        }
+        Information::Diagonal(diag) => {
+            for row in 0..dim {
+                let w = diag[row] * weight;
+                for c in 0..d {
+                    wblock[row * d + c] = w * block[row * d + c];
+                }
+            }
+        }
+        Information::Full(m) => {
+            for row in 0..dim {
+                let mrow = &m[row * dim..(row + 1) * dim];
+                let out = &mut wblock[row * d..(row + 1) * d];
+                out.fill(0.0);
+                for (s, &ms) in mrow.iter().enumerate() {
+                    if ms == 0.0 {
+                        continue;
+                    }
+                    let w = ms * weight;
+                    for (o, &j) in out.iter_mut().zip(&block[s * d..(s + 1) * d]) {
+                        *o += w * j;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The relative step of central differences: about the cube root of epsilon.
+pub(crate) const NUMERIC_STEP: f64 = 6e-6;
+
+/// Central differences `(e(x oplus h) - e(x oplus -h)) / 2h` for each free vertex
+/// of `edge`, written into `jac` (fixed vertices' blocks are left at zero unless
+/// `free_index` is empty, which means every vertex).
+pub(crate) fn numeric_jacobians<E: crate::edge::Edge + ?Sized>(
+    edge: &E,
+    values: &[Box<dyn DynVertex>],
+    probes: &mut [Box<dyn DynVertex>],
+    free_index: &[u32],
+    offs: &[usize],
+    jac: &mut [f64],
+    scratch: &mut [f64],
+) {
+    let dim = edge.dim();
+    let (plus, minus) = scratch[..2 * dim].split_at_mut(dim);
+    let mut delta = [0.0f64; 64];
+    for (k, id) in edge.vertices().iter().enumerate() {
+        let v = id.index();
+        if !free_index.is_empty() && free_index[v] == u32::MAX {
+            continue;
+        }
+        let d = values[v].dim();
+        for c in 0..d {
+            for (sign, out) in [(1.0, &mut *plus), (-1.0, &mut *minus)] {
+                probes[v].copy_from(&*values[v]);
+                let mut big;
+                let delta: &mut [f64] = if d <= 64 {
+                    &mut delta[..d]
+                } else {
+                    big = vec![0.0; d];
+                    &mut big
+                };
+                delta.fill(0.0);
+                delta[c] = sign * NUMERIC_STEP;
+                probes[v].oplus_dyn(delta);
+                let view = Vertices { values, replaced: Some((v, &*probes[v])) };
+                edge.residual(&view, out);
+            }
+            let block = &mut jac[offs[k]..offs[k + 1]];
+            for row in 0..dim {
+                block[row * d + c] = (plus[row] - minus[row]) / (2.0 * NUMERIC_STEP);
+            }
+        }
+    }
+}

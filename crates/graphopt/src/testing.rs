@@ -1,0 +1,432 @@
+//! Contracts that implementors of [`crate::Edge`] can check in one line.
+
+use crate::edge::{Derivatives, Edge, Jacobians, Vertices};
+use crate::graph::Graph;
+use crate::optimize::numeric_jacobians;
+
+/// Where an analytic Jacobian disagrees with central differences.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JacobianMismatch {
+    /// Which of the edge's vertices.
+    pub vertex: usize,
+    /// Residual row.
+    pub row: usize,
+    /// Tangent column.
+    pub col: usize,
+    /// The edge's value.
+    pub analytic: f64,
+    /// Central differences.
+    pub numeric: f64,
+}
+
+impl std::fmt::Display for JacobianMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "d e[{}] / d x{}[{}]: analytic {} vs numeric {}",
+            self.row, self.vertex, self.col, self.analytic, self.numeric
+        )
+    }
+}
+
+/// Checks `edge`'s analytic Jacobians against central differences at the
+/// current values of `graph`'s vertices, entry by entry, with the tolerance
+/// `|a - n| <= tol * max(1, |n|)`. Every vertex is differentiated, fixed or not.
+///
+/// Returns `Ok(false)` for an edge that asks for numeric derivatives (there is
+/// nothing to check) and `Ok(true)` when every entry agrees.
+///
+/// # Errors
+///
+/// The first mismatching entry.
+///
+/// # Panics
+///
+/// If the edge names a vertex not in `graph`.
+pub fn check_jacobians<E: Edge + ?Sized>(
+    edge: &E,
+    graph: &Graph,
+    tol: f64,
+) -> Result<bool, JacobianMismatch> {
+    let dim = edge.dim();
+    let mut offs = vec![0usize];
+    for id in edge.vertices() {
+        let d = graph.values[id.index()].dim();
+        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
+    }
+    let len = offs.last().copied().unwrap_or(0);
+    let mut analytic = vec![0.0; len];
+    let vertices = Vertices::new(&graph.values);
+    let derivs = edge
+        .jacobians(&vertices, &mut Jacobians { data: &mut analytic, offsets: &offs, rows: dim });
+    if derivs == Derivatives::Numeric {
+        return Ok(false);
+    }
+    let mut numeric = vec![0.0; len];
+    let mut probes: Vec<_> = graph.values.iter().map(|v| v.clone_box()).collect();
+    let mut scratch = vec![0.0; 2 * dim];
+    numeric_jacobians(edge, &graph.values, &mut probes, &[], &offs, &mut numeric, &mut scratch);
+    for (k, id) in edge.vertices().iter().enumerate() {
+        let d = graph.values[id.index()].dim();
+        for row in 0..dim {
+            for col in 0..d {
+                let i = offs[k] + row * d + col;
+                let (a, n) = (analytic[i], numeric[i]);
+                let diff = (a - n).abs();
+                if diff.is_nan() || diff > tol * n.abs().max(1.0) {
+                    return Err(JacobianMismatch { vertex: k, row, col, analytic: a, numeric: n });
+                }
+            }
+        }
+    }
+    Ok(true)
+}
+
+/// A small deterministic random generator (SplitMix64) for seeded test problems,
+/// so that tests and benchmarks never depend on the clock or on a `rand` crate.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from a seed.
+    pub fn new(seed: u64) -> Self {
+        Self(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// A uniform `u64`.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.uniform().max(1e-300);
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// A synthetic pose graph with its ground truth.
+#[derive(Debug)]
+pub struct Synthetic<P> {
+    /// The graph, initialized from the composed noisy odometry, first vertex fixed.
+    pub graph: Graph,
+    /// The vertices, in order.
+    pub ids: Vec<crate::VertexId>,
+    /// The true pose of each vertex.
+    pub truth: Vec<P>,
+}
+
+/// The grid cell `(row, col)` of the `k`-th pose of a snake walk over `cols` columns.
+fn snake_cell(k: usize, cols: usize) -> (usize, usize) {
+    let (r, c) = (k / cols, k % cols);
+    (r, if r % 2 == 0 { c } else { cols - 1 - c })
+}
+
+/// The measured pairs of a snake-walked grid: the `n - 1` odometry pairs
+/// `(k - 1, k)` first, then one loop closure per pair of grid neighbours that are
+/// not consecutive.
+fn grid_pairs(rows: usize, cols: usize) -> Vec<(usize, usize)> {
+    let n = rows * cols;
+    let mut pairs: Vec<_> = (1..n).map(|k| (k - 1, k)).collect();
+    let index: std::collections::BTreeMap<(usize, usize), usize> =
+        (0..n).map(|k| (snake_cell(k, cols), k)).collect();
+    for k in 0..n {
+        let (r, c) = snake_cell(k, cols);
+        for (dr, dc) in [(0, 1), (1, 0)] {
+            if let Some(&j) = index.get(&(r + dr, c + dc))
+                && j != k + 1
+                && k != j + 1
+            {
+                pairs.push((k.min(j), k.max(j)));
+            }
+        }
+    }
+    pairs
+}
+
+/// Noisy measurements of `pairs` and the initial guess composed from the noisy
+/// odometry (the first `truth.len() - 1` pairs).
+fn measure<P: Copy>(
+    truth: &[P],
+    pairs: &[(usize, usize)],
+    relative: impl Fn(&P, &P) -> P,
+    compose: impl Fn(&P, &P) -> P,
+    mut perturb: impl FnMut(&P) -> P,
+) -> (Vec<P>, Vec<P>) {
+    let measurements: Vec<P> =
+        pairs.iter().map(|&(a, b)| perturb(&relative(&truth[a], &truth[b]))).collect();
+    let mut guess = vec![truth[0]];
+    for z in &measurements[..truth.len() - 1] {
+        let last = guess[guess.len() - 1];
+        guess.push(compose(&last, z));
+    }
+    (measurements, guess)
+}
+
+/// A `rows x cols` grid of 2D poses, walked as a snake (odometry edges), with
+/// loop-closure edges between grid neighbours that are not consecutive.
+/// Every measurement is the true relative pose perturbed by Gaussian noise of
+/// standard deviation `sigma_t` (metres) and `sigma_r` (radians), and weighted by
+/// the matching information `diag(1/sigma_t^2, 1/sigma_t^2, 1/sigma_r^2)`.
+pub fn se2_grid(
+    rows: usize,
+    cols: usize,
+    sigma_t: f64,
+    sigma_r: f64,
+    seed: u64,
+) -> Synthetic<crate::Se2> {
+    use crate::Se2;
+    use crate::edges::EdgeSe2;
+    use crate::math::{Matrix3, Vector3};
+    let mut rng = Rng::new(seed);
+    let truth: Vec<Se2> = (0..rows * cols)
+        .map(|k| {
+            let (r, c) = snake_cell(k, cols);
+            Se2::new(c as f64, r as f64, 0.3 * (k as f64 * 0.7).sin())
+        })
+        .collect();
+    let pairs = grid_pairs(rows, cols);
+    let (measurements, guess) = measure(
+        &truth,
+        &pairs,
+        |a, b| a.inverse().compose(b),
+        Se2::compose,
+        |z| {
+            let xi = Vector3::new(
+                sigma_t * rng.normal(),
+                sigma_t * rng.normal(),
+                sigma_r * rng.normal(),
+            );
+            z.compose(&Se2::exp(&xi))
+        },
+    );
+    let (it, ir) = (1.0 / (sigma_t * sigma_t), 1.0 / (sigma_r * sigma_r));
+    let info = Matrix3::from_diagonal(&Vector3::new(it, it, ir));
+    let mut graph = Graph::new();
+    let ids: Vec<_> = guess.iter().map(|p| graph.add_vertex(*p)).collect();
+    graph.set_fixed(ids[0], true);
+    for (&(a, b), z) in pairs.iter().zip(measurements) {
+        let _ = graph.add_edge(EdgeSe2::new(ids[a], ids[b], z, info));
+    }
+    Synthetic { graph, ids, truth }
+}
+
+/// The 3D analogue of [`se2_grid`]: a `rows x cols` grid of poses with varying
+/// orientation, noise `sigma_t` on translation and `sigma_r` on the rotation
+/// vector, and information for g2o's SE3:QUAT error (whose rotation part is half
+/// the rotation vector, hence `4 / sigma_r^2`).
+pub fn se3_grid(
+    rows: usize,
+    cols: usize,
+    sigma_t: f64,
+    sigma_r: f64,
+    seed: u64,
+) -> Synthetic<crate::Se3> {
+    use crate::Se3;
+    use crate::edges::EdgeSe3;
+    use crate::math::{Matrix6, UnitQuaternion, Vector3, Vector6};
+    let mut rng = Rng::new(seed);
+    let truth: Vec<Se3> = (0..rows * cols)
+        .map(|k| {
+            let (r, c) = snake_cell(k, cols);
+            let f = k as f64;
+            let q =
+                UnitQuaternion::from_euler_angles(0.2 * f.sin(), 0.3 * (f * 0.5).cos(), 0.4 * f);
+            Se3::from_parts(q, Vector3::new(c as f64, r as f64, 0.1 * (f * 0.3).sin()))
+        })
+        .collect();
+    let pairs = grid_pairs(rows, cols);
+    let (measurements, guess) = measure(
+        &truth,
+        &pairs,
+        |a, b| a.inverse().compose(b),
+        Se3::compose,
+        |z| {
+            let (t, r) = (sigma_t, sigma_r);
+            let xi = Vector6::new(
+                t * rng.normal(),
+                t * rng.normal(),
+                t * rng.normal(),
+                r * rng.normal(),
+                r * rng.normal(),
+                r * rng.normal(),
+            );
+            z.compose(&Se3::exp(&xi))
+        },
+    );
+    let (it, ir) = (1.0 / (sigma_t * sigma_t), 4.0 / (sigma_r * sigma_r));
+    let info = Matrix6::from_diagonal(&Vector6::new(it, it, it, ir, ir, ir));
+    let mut graph = Graph::new();
+    let ids: Vec<_> = guess.iter().map(|p| graph.add_vertex(*p)).collect();
+    graph.set_fixed(ids[0], true);
+    for (&(a, b), z) in pairs.iter().zip(measurements) {
+        let _ = graph.add_edge(EdgeSe3::new(ids[a], ids[b], z, info));
+    }
+    Synthetic { graph, ids, truth }
+}
+
+/// An edge observing an R^3 point through a unit-focal perspective projection:
+/// `e = (x / z, y / z) - observed` (dimensionless image coordinates).
+#[derive(Clone, Debug)]
+pub struct PerspectiveEdge {
+    vertex: [crate::VertexId; 1],
+    /// The observed normalized image point.
+    pub observed: [f64; 2],
+    /// Weight of the squared error.
+    pub weight: f64,
+}
+
+impl PerspectiveEdge {
+    /// An edge observing `vertex` at the normalized image point `observed`.
+    pub fn new(vertex: crate::VertexId, observed: [f64; 2], weight: f64) -> Self {
+        Self { vertex: [vertex], observed, weight }
+    }
+}
+
+impl Edge for PerspectiveEdge {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn vertices(&self) -> &[crate::VertexId] {
+        &self.vertex
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        let p = v.get::<crate::math::Vector3<f64>>(self.vertex[0]);
+        out[0] = p.x / p.z - self.observed[0];
+        out[1] = p.y / p.z - self.observed[1];
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        let p = v.get::<crate::math::Vector3<f64>>(self.vertex[0]);
+        let iz = 1.0 / p.z;
+        let j = jac.vertex_mut(0);
+        j.copy_from_slice(&[iz, 0.0, -p.x * iz * iz, 0.0, iz, -p.y * iz * iz]);
+        Derivatives::Analytic
+    }
+    fn information(&self) -> crate::Information<'_> {
+        crate::Information::Scalar(self.weight)
+    }
+}
+
+/// An edge holding two R^3 points at a distance: `e = |a - b| - length`.
+#[derive(Clone, Debug)]
+pub struct DistanceEdge {
+    vertices: [crate::VertexId; 2],
+    /// The target distance.
+    pub length: f64,
+    /// Weight of the squared error.
+    pub weight: f64,
+}
+
+impl DistanceEdge {
+    /// An edge holding `a` and `b` at `length`.
+    pub fn new(a: crate::VertexId, b: crate::VertexId, length: f64, weight: f64) -> Self {
+        Self { vertices: [a, b], length, weight }
+    }
+}
+
+impl Edge for DistanceEdge {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[crate::VertexId] {
+        &self.vertices
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        let a = v.get::<crate::math::Vector3<f64>>(self.vertices[0]);
+        let b = v.get::<crate::math::Vector3<f64>>(self.vertices[1]);
+        out[0] = (a - b).norm() - self.length;
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        let a = v.get::<crate::math::Vector3<f64>>(self.vertices[0]);
+        let b = v.get::<crate::math::Vector3<f64>>(self.vertices[1]);
+        let d = a - b;
+        let u = d / d.norm().max(1e-12);
+        jac.vertex_mut(0).copy_from_slice(u.as_slice());
+        jac.vertex_mut(1).copy_from_slice((-u).as_slice());
+        Derivatives::Analytic
+    }
+    fn information(&self) -> crate::Information<'_> {
+        crate::Information::Scalar(self.weight)
+    }
+}
+
+/// A problem the size of one frame of human pose lifting, without any human
+/// model: `n` points in R^3 joined as a tree (`parent(k) = (k - 1) / 2`) by
+/// [`DistanceEdge`]s, each observed by a [`PerspectiveEdge`], plus one distance
+/// edge between the first and last points and a weak depth prior on point 0,
+/// which fixes the scale: `2n + 1` edges. With `n = 15` that is 45 unknowns and
+/// 31 edges. The initial guess is the truth perturbed by `noise` metres.
+pub fn point_tree(n: usize, noise: f64, seed: u64) -> Synthetic<crate::math::Vector3<f64>> {
+    use crate::math::Vector3;
+    let mut rng = Rng::new(seed);
+    let mut truth = Vec::with_capacity(n);
+    for k in 0..n {
+        let base = if k == 0 { Vector3::new(0.0, 0.0, 4.0) } else { truth[(k - 1) / 2] };
+        let dir = Vector3::new(rng.normal(), rng.normal(), 0.5 * rng.normal()).normalize();
+        truth.push(base + dir * (0.25 + 0.2 * rng.uniform()));
+    }
+    let mut graph = Graph::new();
+    let ids: Vec<_> = truth
+        .iter()
+        .map(|p| {
+            graph.add_vertex(p + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * noise)
+        })
+        .collect();
+    for (k, p) in truth.iter().enumerate() {
+        let observed = [p.x / p.z, p.y / p.z];
+        let _ = graph.add_edge(PerspectiveEdge { vertex: [ids[k]], observed, weight: 1e4 });
+        if k > 0 {
+            let parent = (k - 1) / 2;
+            let length = (p - truth[parent]).norm();
+            let _ = graph.add_edge(DistanceEdge {
+                vertices: [ids[k], ids[parent]],
+                length,
+                weight: 1e2,
+            });
+        }
+    }
+    let _ = graph.add_edge(DistanceEdge {
+        vertices: [ids[0], ids[n - 1]],
+        length: (truth[0] - truth[n - 1]).norm(),
+        weight: 1e2,
+    });
+    let _ = graph.add_edge(DepthPrior { vertex: [ids[0]], depth: truth[0].z, weight: 1.0 });
+    Synthetic { graph, ids, truth }
+}
+
+/// A weak prior on the `z` coordinate of an R^3 point.
+#[derive(Clone, Debug)]
+struct DepthPrior {
+    vertex: [crate::VertexId; 1],
+    depth: f64,
+    weight: f64,
+}
+
+impl Edge for DepthPrior {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[crate::VertexId] {
+        &self.vertex
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        out[0] = v.get::<crate::math::Vector3<f64>>(self.vertex[0]).z - self.depth;
+    }
+    fn jacobians(&self, _v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        jac.vertex_mut(0).copy_from_slice(&[0.0, 0.0, 1.0]);
+        Derivatives::Analytic
+    }
+    fn information(&self) -> crate::Information<'_> {
+        crate::Information::Scalar(self.weight)
+    }
+}

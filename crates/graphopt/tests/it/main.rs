@@ -1,0 +1,9 @@
+//! Integration tests of graphopt: one test binary, one module per concept.
+
+mod alloc;
+mod datasets;
+mod g2o_io;
+mod jacobians;
+mod lie;
+mod optimize;
+mod strategies;

@@ -1,0 +1,80 @@
+//! Project automation in the matklad form: `cargo xtask ci` runs what CI runs.
+//!
+//! See <https://github.com/matklad/cargo-xtask/>. Tasks:
+//! - `ci`: `cargo fmt --check`, `cargo clippy --workspace --all-targets -D warnings`,
+//!   `cargo test --workspace`, `cargo doc` with `-D warnings`, and the layering check
+//!   of ARCHITECTURE.md.
+//! - `layers`: only the layering check.
+//!
+//! The tidy checks (every `.rs` file opens with `//!`, no `todo!`/`dbg!`, every
+//! crate uses the workspace lints) are `#[test]`s in `tidy.rs`, so `cargo test`
+//! runs them.
+
+use std::env;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+mod layers;
+#[cfg(test)]
+mod tidy;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("ci") => ci(),
+        Some("layers") => layers::check(&project_root()),
+        Some("help" | "-h" | "--help") | None => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => Err(format!("unknown task {other:?}\n{USAGE}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+const USAGE: &str = "usage: cargo xtask <task>
+
+tasks:
+  ci       fmt check, clippy -D warnings, all tests, docs -D warnings, layering check
+  layers   check the crate dependency layering of ARCHITECTURE.md";
+
+/// The workspace root (the parent of this crate's manifest directory).
+pub(crate) fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// A `cargo` command, using the cargo that runs this task.
+pub(crate) fn cargo() -> Command {
+    let mut cmd = Command::new(env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.current_dir(project_root());
+    cmd
+}
+
+fn run(step: &str, cmd: &mut Command) -> Result<(), String> {
+    eprintln!("xtask ci: {step}");
+    let status = cmd.status().map_err(|e| format!("{step}: cannot start: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("{step} failed ({status})")) }
+}
+
+fn ci() -> Result<(), String> {
+    run("fmt", cargo().args(["fmt", "--all", "--check"]))?;
+    run(
+        "clippy",
+        cargo().args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]),
+    )?;
+    run("test", cargo().args(["test", "--workspace"]))?;
+    run(
+        "doc",
+        cargo().args(["doc", "--workspace", "--no-deps"]).env("RUSTDOCFLAGS", "-D warnings"),
+    )?;
+    eprintln!("xtask ci: layers");
+    layers::check(&project_root())?;
+    eprintln!("xtask ci: all checks passed");
+    Ok(())
+}
