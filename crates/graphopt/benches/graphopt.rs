@@ -53,6 +53,11 @@ fn pose_graphs(c: &mut Criterion) {
 }
 
 /// One frame of pose lifting: a warm workspace, values reset each run.
+///
+/// `first_iteration_*` is a run capped at one iteration: the initial
+/// linearization, one factorization and solve, and the linearization at the
+/// accepted point. `full_solve_*` runs to convergence (9 iterations from this
+/// start), so one steady-state iteration costs `full_solve / 9`.
 fn frame_sized(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame_15_vertices");
     for (label, solver) in [("dense", LinearSolver::Dense), ("sparse", LinearSolver::Sparse)] {
@@ -66,7 +71,7 @@ fn frame_sized(c: &mut Criterion) {
             }
         };
         let one = Params { max_iterations: 1, ..Params::default() };
-        group.bench_function(format!("one_iteration_{label}"), |b| {
+        group.bench_function(format!("first_iteration_{label}"), |b| {
             b.iter(|| {
                 reset(&mut s.graph);
                 black_box(ws.optimize(&mut s.graph, &one).unwrap())

@@ -176,6 +176,8 @@ pub struct Jacobians<'a> {
     pub(crate) data: &'a mut [f64],
     /// Start of each vertex's block in `data`, plus the end.
     pub(crate) offsets: &'a [usize],
+    /// Tangent dimension of each vertex.
+    pub(crate) dims: &'a [usize],
     pub(crate) rows: usize,
 }
 
@@ -187,7 +189,7 @@ impl Jacobians<'_> {
 
     /// The number of columns of the `k`-th vertex's block.
     pub fn cols(&self, k: usize) -> usize {
-        (self.offsets[k + 1] - self.offsets[k]) / self.rows.max(1)
+        self.dims[k]
     }
 
     /// The `k`-th vertex's block, row-major, zeroed before [`Edge::jacobians`] runs.

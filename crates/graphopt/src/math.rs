@@ -3,8 +3,8 @@
 //! The scalar is fixed at `f64`: the crate is not generic over the float type.
 
 pub use nalgebra::{
-    Matrix2, Matrix3, Matrix6, SMatrix, SVector, UnitComplex, UnitQuaternion, Vector1, Vector2,
-    Vector3, Vector6,
+    Matrix2, Matrix3, Matrix6, Quaternion, SMatrix, SVector, UnitComplex, UnitQuaternion, Vector1,
+    Vector2, Vector3, Vector6,
 };
 
 /// The 3x3 skew-symmetric matrix `[v]x`, with `[v]x w = v x w`.

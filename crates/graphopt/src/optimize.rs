@@ -138,6 +138,8 @@ pub struct Workspace {
     /// Per edge: start into `jac_offsets` (m + 1 entries) and into `pairs`.
     edge_jac: Vec<usize>,
     jac_offsets: Vec<usize>,
+    /// Tangent dimension of each edge's vertices, indexed like `jac_offsets`.
+    vertex_dims: Vec<usize>,
     edge_pairs: Vec<usize>,
     pairs: Vec<Pair>,
     /// Relevant edges (touching at least one free vertex).
@@ -236,6 +238,7 @@ impl Workspace {
         let mut off_diag = std::collections::BTreeMap::<(u32, u32), u32>::new();
         let mut edge_jac = Vec::with_capacity(graph.edge_count() + 1);
         let mut jac_offsets = Vec::new();
+        let mut vertex_dims = Vec::new();
         let mut edge_pairs = Vec::with_capacity(graph.edge_count() + 1);
         let mut pairs = Vec::new();
         let mut active_edges = Vec::new();
@@ -248,9 +251,12 @@ impl Workspace {
             let mut acc = 0usize;
             jac_offsets.push(0);
             for id in ids {
-                acc += dim * graph.values[id.index()].dim();
+                let d = graph.values[id.index()].dim();
+                acc += dim * d;
                 jac_offsets.push(acc);
+                vertex_dims.push(d);
             }
+            vertex_dims.push(0);
             max_dim = max_dim.max(dim);
             max_jac = max_jac.max(acc);
             let mut any_free = false;
@@ -309,6 +315,7 @@ impl Workspace {
             pattern,
             edge_jac,
             jac_offsets,
+            vertex_dims,
             edge_pairs,
             pairs,
             active_edges,
@@ -417,21 +424,28 @@ impl Workspace {
                 }
                 let predicted: f64 =
                     self.step.iter().zip(&self.gradient).map(|(d, g)| d * (lambda * d - g)).sum();
+                // Linearize at the trial point right away: an accepted step (the
+                // usual case) then needs no second pass over the edges.
                 self.save_and_apply(graph);
-                let new_cost = self.cost(graph);
-                let rho = (cost - new_cost) / predicted;
-                if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
-                    let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
-                    lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                    nu = 2.0;
-                    x_norm += step_norm;
-                    accepted = true;
-                    if gain < params.rel_cost_tol {
-                        stop = Some(Termination::RelativeCost);
+                let trial = self.linearize(graph, iteration);
+                if let Ok((new_chi2, new_cost)) = trial {
+                    let rho = (cost - new_cost) / predicted;
+                    if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
+                        let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                        lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                        nu = 2.0;
+                        x_norm += step_norm;
+                        accepted = true;
+                        (chi2, cost) = (new_chi2, new_cost);
+                        if gain < params.rel_cost_tol {
+                            stop = Some(Termination::RelativeCost);
+                        }
+                        break;
                     }
-                    break;
                 }
+                // Rejected (or not finite): back to the previous state and its system.
                 self.restore(graph);
+                self.linearize(graph, iteration)?;
                 report.rejected_steps += 1;
                 rejections += 1;
                 lambda *= nu;
@@ -439,7 +453,6 @@ impl Workspace {
             }
             if accepted {
                 report.iterations = iteration;
-                (chi2, cost) = self.linearize(graph, iteration)?;
             }
             if let Some(t) = stop {
                 report.termination = t;
@@ -532,24 +545,6 @@ impl Workspace {
         }
     }
 
-    /// `sum rho(e^T Omega e)` at the current state; infinite if any edge is not finite.
-    fn cost(&mut self, graph: &Graph) -> f64 {
-        let vertices = Vertices::new(&graph.values);
-        let mut total = 0.0;
-        for &e in &self.active_edges {
-            let edge = &graph.edges[e as usize];
-            let dim = edge.dim();
-            let r = &mut self.residual[..dim];
-            edge.residual(&vertices, r);
-            let w = &mut self.weighted[..dim];
-            edge.information().apply(r, w);
-            let s: f64 = r.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
-            let (rho, _) = robustify(graph.kernels[e as usize].as_ref(), s);
-            total += rho;
-        }
-        if total.is_finite() { total } else { f64::INFINITY }
-    }
-
     /// Builds `H` (block storage, loaded into the backend), `g` and the diagonal;
     /// returns `(chi2, cost)` over all edges that touch a free vertex.
     fn linearize(&mut self, graph: &Graph, iteration: usize) -> Result<(f64, f64), Error> {
@@ -563,6 +558,7 @@ impl Workspace {
             let dim = edge.dim();
             let ids = edge.vertices();
             let offs = &self.jac_offsets[self.edge_jac[e]..self.edge_jac[e + 1]];
+            let dims = &self.vertex_dims[self.edge_jac[e]..self.edge_jac[e + 1]];
             let jac_len = offs[ids.len()];
             let vertices = Vertices::new(&graph.values);
 
@@ -573,8 +569,8 @@ impl Workspace {
             }
             let jac = &mut self.jacobian[..jac_len];
             jac.fill(0.0);
-            let derivs =
-                edge.jacobians(&vertices, &mut Jacobians { data: jac, offsets: offs, rows: dim });
+            let derivs = edge
+                .jacobians(&vertices, &mut Jacobians { data: jac, offsets: offs, dims, rows: dim });
             if derivs == Derivatives::Numeric {
                 numeric_jacobians(
                     edge,
@@ -605,7 +601,7 @@ impl Workspace {
                 if self.free_index[id.index()] == u32::MAX {
                     continue;
                 }
-                let d = (offs[k + 1] - offs[k]) / dim.max(1);
+                let d = dims[k];
                 let block = &jac[offs[k]..offs[k + 1]];
                 let wblock = &mut wj[offs[k]..offs[k + 1]];
                 weight_jacobian(&info, block, wblock, dim, d, weight);
@@ -622,21 +618,16 @@ impl Workspace {
             // H_(row, col) += J_row^T (weight Omega J_col).
             for p in &self.pairs[self.edge_pairs[e]..self.edge_pairs[e + 1]] {
                 let (kr, kc) = (p.row as usize, p.col as usize);
-                let dr = (offs[kr + 1] - offs[kr]) / dim.max(1);
-                let dc = (offs[kc + 1] - offs[kc]) / dim.max(1);
+                let (dr, dc) = (dims[kr], dims[kc]);
                 let jr = &jac[offs[kr]..offs[kr + 1]];
                 let wc = &wj[offs[kc]..offs[kc + 1]];
                 let start = self.pattern.blocks[p.block as usize].start;
                 let h = &mut self.blocks[start..start + dr * dc];
-                for row in 0..dim {
-                    let jrow = &jr[row * dr..(row + 1) * dr];
-                    let wrow = &wc[row * dc..(row + 1) * dc];
-                    for (j, &w) in wrow.iter().enumerate() {
-                        let hcol = &mut h[j * dr..(j + 1) * dr];
-                        for (hv, &jv) in hcol.iter_mut().zip(jrow) {
-                            *hv += jv * w;
-                        }
-                    }
+                match (dr, dc) {
+                    (3, 3) => accumulate_fixed::<3, 3>(dim, jr, wc, h),
+                    (6, 6) => accumulate_fixed::<6, 6>(dim, jr, wc, h),
+                    (2, 2) => accumulate_fixed::<2, 2>(dim, jr, wc, h),
+                    _ => accumulate(dim, dr, dc, jr, wc, h),
                 }
                 // A diagonal pair is accumulated in full (it is symmetric).
             }
@@ -646,6 +637,46 @@ impl Workspace {
         }
         self.backend.load(&self.blocks);
         Ok((chi2, cost))
+    }
+}
+
+/// `h += jr^T wc` for row-major `dim x dr` and `dim x dc` blocks, `h`
+/// column-major `dr x dc`.
+fn accumulate(dim: usize, dr: usize, dc: usize, jr: &[f64], wc: &[f64], h: &mut [f64]) {
+    for row in 0..dim {
+        let jrow = &jr[row * dr..(row + 1) * dr];
+        let wrow = &wc[row * dc..(row + 1) * dc];
+        for (j, &w) in wrow.iter().enumerate() {
+            let hcol = &mut h[j * dr..(j + 1) * dr];
+            for (hv, &jv) in hcol.iter_mut().zip(jrow) {
+                *hv += jv * w;
+            }
+        }
+    }
+}
+
+/// [`accumulate`] for block sizes known at compile time, which the compiler
+/// unrolls: the per-edge work of small problems is a few dozen multiply-adds, so
+/// loop overhead would otherwise dominate.
+#[inline]
+fn accumulate_fixed<const R: usize, const C: usize>(
+    dim: usize,
+    jr: &[f64],
+    wc: &[f64],
+    h: &mut [f64],
+) {
+    let mut acc = [[0.0f64; R]; C];
+    for (jrow, wrow) in jr.chunks_exact(R).zip(wc.chunks_exact(C)).take(dim) {
+        for j in 0..C {
+            for i in 0..R {
+                acc[j][i] += jrow[i] * wrow[j];
+            }
+        }
+    }
+    for (hcol, acol) in h.chunks_exact_mut(R).zip(&acc) {
+        for (hv, av) in hcol.iter_mut().zip(acol) {
+            *hv += av;
+        }
     }
 }
 

@@ -50,15 +50,19 @@ pub fn check_jacobians<E: Edge + ?Sized>(
 ) -> Result<bool, JacobianMismatch> {
     let dim = edge.dim();
     let mut offs = vec![0usize];
+    let mut dims = Vec::new();
     for id in edge.vertices() {
         let d = graph.values[id.index()].dim();
         offs.push(offs.last().copied().unwrap_or(0) + dim * d);
+        dims.push(d);
     }
     let len = offs.last().copied().unwrap_or(0);
     let mut analytic = vec![0.0; len];
     let vertices = Vertices::new(&graph.values);
-    let derivs = edge
-        .jacobians(&vertices, &mut Jacobians { data: &mut analytic, offsets: &offs, rows: dim });
+    let derivs = edge.jacobians(
+        &vertices,
+        &mut Jacobians { data: &mut analytic, offsets: &offs, dims: &dims, rows: dim },
+    );
     if derivs == Derivatives::Numeric {
         return Ok(false);
     }
