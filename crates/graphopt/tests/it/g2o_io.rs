@@ -27,6 +27,8 @@ fn edges_before_vertices_tabs_blank_lines_and_comments() {
     assert!(g.graph.is_fixed(VertexId::from_index(0)));
     assert!(g.skipped.is_empty());
     optimize(&mut g.graph, &Params::default()).unwrap();
+    // The gauge: FIX keeps vertex 0 exactly where the file put it.
+    assert_eq!(*g.graph.vertex::<Se2>(g.vertex_id(0).unwrap()).unwrap(), Se2::new(0.0, 0.0, 0.0));
     let p = g.graph.vertex::<Se2>(g.vertex_id(1).unwrap()).unwrap();
     assert!((p.translation.x - 1.0).abs() < 1e-9 && p.translation.y.abs() < 1e-9);
 }
