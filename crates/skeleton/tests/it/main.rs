@@ -1,0 +1,4 @@
+//! Integration tests of skeleton: the model's tables and every layout adapter.
+
+mod layouts;
+mod model;
