@@ -1,0 +1,178 @@
+//! Each correction rule on hand-built poses: a reversed joint is corrected, a
+//! correct one is left alone, and every moved joint keeps its pixel.
+
+use camera::dual_point;
+use constraints::{
+    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_leg,
+    correct_neck, front, is_arm_reversed, is_leg_reversed,
+};
+use nalgebra::Point3;
+use skeleton::{Joint, Pose3};
+
+use crate::poses::{Stance, camera, pose};
+
+#[track_caller]
+fn same_pose(a: &Pose3, b: &Pose3, tol: f64) {
+    for j in Joint::ALL {
+        assert!((a.get(j) - b.get(j)).norm() <= tol, "{j:?}: {} vs {}", a.get(j), b.get(j));
+    }
+}
+
+/// Every joint of `after` projects to the pixel of the same joint of `before`.
+#[track_caller]
+fn same_pixels(before: &Pose3, after: &Pose3) {
+    let cam = camera();
+    for j in Joint::ALL {
+        let (a, b) = (cam.project(&before.get(j)).unwrap(), cam.project(&after.get(j)).unwrap());
+        assert!((a - b).norm() < 1e-6, "{j:?} moved in the image: {a} vs {b}");
+    }
+}
+
+#[test]
+fn the_front_points_out_of_the_chest() {
+    for yaw in [-60.0, 0.0, 30.0, 90.0] {
+        let p = pose(Stance { yaw_deg: yaw, ..Stance::default() });
+        let f = front(&p).unwrap();
+        // The chest (neck) is in front of the line through the shoulders... check
+        // against the construction: front is (sin yaw, 0, -cos yaw) in the camera.
+        let expected = nalgebra::Vector3::new(yaw.to_radians().sin(), 0.0, -yaw.to_radians().cos());
+        assert!((f - expected).norm() < 0.1, "yaw {yaw}: {f}");
+    }
+}
+
+#[test]
+fn a_correct_leg_is_left_alone() {
+    for yaw in [-60.0, -20.0, 0.0, 30.0, 60.0] {
+        for (thigh, shin) in [(0.0, 0.0), (15.0, 15.0), (40.0, 40.0), (0.0, 70.0), (80.0, 10.0)] {
+            let knee = (thigh, shin);
+            let mut p = pose(Stance {
+                yaw_deg: yaw,
+                thigh_deg: thigh,
+                shin_deg: shin,
+                ..Stance::default()
+            });
+            let before = p;
+            for side in [Side::Left, Side::Right] {
+                assert!(
+                    !is_leg_reversed(&p, side, &LegRules::default()),
+                    "yaw {yaw} knee {knee:?} {side:?}"
+                );
+                assert_eq!(correct_leg(&mut p, side, &LegRules::default()), Correction::Kept);
+            }
+            same_pose(&p, &before, 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_knee_bent_forward_is_corrected() {
+    for yaw in [-40.0, 0.0, 35.0] {
+        // A vertical thigh with the shin bent back (a kick back): the ankle's depth
+        // flip about the knee bends the knee forward.
+        let truth =
+            pose(Stance { yaw_deg: yaw, thigh_deg: 0.0, shin_deg: 60.0, ..Stance::default() });
+        let mut p = truth;
+        let flipped =
+            dual_point(&truth.get(Joint::LeftAnkle), &truth.get(Joint::LeftKnee)).unwrap();
+        p.positions_m[Joint::LeftAnkle.index()] = flipped;
+        assert!(is_leg_reversed(&p, Side::Left, &LegRules::default()), "yaw {yaw}");
+        let c = correct_leg(&mut p, Side::Left, &LegRules::default());
+        assert!(
+            matches!(c, Correction::Corrected { candidate: Candidate::FlipEnd, .. }),
+            "yaw {yaw}: {c:?}"
+        );
+        same_pose(&p, &truth, 1e-9);
+        same_pixels(&truth, &p);
+    }
+}
+
+#[test]
+fn a_thigh_thrown_backwards_is_corrected_by_flipping_the_knee() {
+    let truth =
+        pose(Stance { yaw_deg: 30.0, thigh_deg: 15.0, shin_deg: 15.0, ..Stance::default() });
+    let mut p = truth;
+    // The knee flipped about the hip, and the ankle kept at its bone length on
+    // its ray: the whole leg swings backwards.
+    let (hip, knee, ankle) =
+        (truth.get(Joint::RightHip), truth.get(Joint::RightKnee), truth.get(Joint::RightAnkle));
+    let d = dual_point(&knee, &hip).unwrap();
+    let ray = camera::Ray::through(&ankle).unwrap();
+    let e = match ray.sphere_intersections(&d, (ankle - knee).norm()) {
+        camera::Intersections::Two(near, far) => {
+            // The ankle position farther from the truth makes the reversed leg.
+            let (a, b) = (ray.at(near), ray.at(far));
+            if (a - ankle).norm() > (b - ankle).norm() { a } else { b }
+        }
+        other => panic!("{other:?}"),
+    };
+    p.positions_m[Joint::RightKnee.index()] = d;
+    p.positions_m[Joint::RightAnkle.index()] = e;
+    assert!(is_leg_reversed(&p, Side::Right, &LegRules::default()));
+    let c = correct_leg(&mut p, Side::Right, &LegRules::default());
+    assert!(c.changed(), "{c:?}");
+    assert!(!is_leg_reversed(&p, Side::Right, &LegRules::default()));
+    same_pixels(&truth, &p);
+    // Bone lengths are kept.
+    for (a, b) in [(Joint::RightHip, Joint::RightKnee), (Joint::RightKnee, Joint::RightAnkle)] {
+        let (before, after) = ((truth.get(a) - truth.get(b)).norm(), (p.get(a) - p.get(b)).norm());
+        assert!((before - after).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn a_neck_flipped_behind_the_waist_is_corrected() {
+    // Bent well forward on straight legs: the neck's depth flip leans the spine
+    // backwards past the 210-degree limit of Eq. 16.
+    for yaw in [-20.0, 0.0, 20.0] {
+        let truth = pose(Stance {
+            yaw_deg: yaw,
+            lean_deg: 45.0,
+            thigh_deg: 0.0,
+            shin_deg: 0.0,
+            ..Stance::default()
+        });
+        let mut p = truth;
+        assert_eq!(correct_neck(&mut p, &NeckRules::default()), Correction::Kept, "yaw {yaw}");
+        let flipped = dual_point(&truth.get(Joint::Neck), &truth.get(Joint::Waist)).unwrap();
+        p.positions_m[Joint::Neck.index()] = flipped;
+        let c = correct_neck(&mut p, &NeckRules::default());
+        assert!(c.changed(), "yaw {yaw}: {c:?}");
+        assert!((p.get(Joint::Neck) - truth.get(Joint::Neck)).norm() < 1e-9);
+        same_pixels(&truth, &p);
+    }
+}
+
+#[test]
+fn a_correct_arm_is_left_alone_and_a_reversed_elbow_corrected() {
+    // The upper arm raised sideways in the image plane, the forearm towards the
+    // camera: its depth flip points it backwards, an elbow bent the wrong way.
+    let truth = pose(Stance { yaw_deg: 0.0, left_elbow_deg: 90.0, ..Stance::default() });
+    for side in [Side::Left, Side::Right] {
+        assert!(!is_arm_reversed(&truth, side, &ArmRules::default()), "{side:?}");
+    }
+    let mut p = truth;
+    assert_eq!(correct_arm(&mut p, Side::Left, &ArmRules::default()), Correction::Kept);
+    // The wrist flipped in depth about the elbow: the forearm points backwards.
+    let flipped = dual_point(&truth.get(Joint::LeftWrist), &truth.get(Joint::LeftElbow)).unwrap();
+    p.positions_m[Joint::LeftWrist.index()] = flipped;
+    assert!(is_arm_reversed(&p, Side::Left, &ArmRules::default()));
+    let c = correct_arm(&mut p, Side::Left, &ArmRules::default());
+    match c {
+        Correction::Corrected { candidate, previous } => {
+            assert_eq!(candidate, Candidate::FlipEnd);
+            assert_eq!(previous[0].map(|(j, _)| j), Some(Joint::LeftWrist));
+            assert!((previous[0].unwrap().1 - flipped).norm() < 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
+    same_pose(&p, &truth, 1e-9);
+    same_pixels(&truth, &p);
+}
+
+#[test]
+fn degenerate_poses_are_left_alone() {
+    let mut p = Pose3 { positions_m: [Point3::new(0.0, 0.0, 4.0); 15] };
+    assert_eq!(correct_leg(&mut p, Side::Left, &LegRules::default()), Correction::Kept);
+    assert_eq!(correct_arm(&mut p, Side::Right, &ArmRules::default()), Correction::Kept);
+    assert_eq!(correct_neck(&mut p, &NeckRules::default()), Correction::Kept);
+}

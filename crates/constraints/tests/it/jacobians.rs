@@ -1,0 +1,95 @@
+//! Every edge's analytic Jacobian agrees with central differences, also near
+//! the knees of the softplus losses.
+
+use constraints::{
+    BoneLength, DepthOrder, LegSuppression, Reprojection, ShoulderHipParallel, Softplus,
+};
+use graphopt::testing::check_jacobians;
+use graphopt::{Edge, Graph, VertexId};
+use nalgebra::{Point2, Vector3};
+use proptest::prelude::*;
+
+fn point() -> impl Strategy<Value = Vector3<f64>> {
+    (-1.0..1.0f64, -1.0..1.0f64, 2.0..6.0f64).prop_map(|(x, y, z)| Vector3::new(x, y, z))
+}
+
+fn graph(points: &[Vector3<f64>]) -> (Graph, Vec<VertexId>) {
+    let mut g = Graph::new();
+    let ids = points.iter().map(|p| g.add_vertex(*p)).collect();
+    (g, ids)
+}
+
+#[track_caller]
+fn check<E: Edge>(edge: &E, graph: &Graph) -> Result<(), TestCaseError> {
+    match check_jacobians(edge, graph, 1e-5) {
+        Ok(true) => Ok(()),
+        Ok(false) => Err(TestCaseError::fail(format!("{edge:?} is not analytic"))),
+        Err(m) => Err(TestCaseError::fail(format!("{edge:?}: {m}"))),
+    }
+}
+
+proptest! {
+    #[test]
+    fn reprojection(p in point(), distorted in any::<bool>()) {
+        let camera = if distorted {
+            let k = camera::Intrinsics::new(1145.0, 1144.0, 512.0, 515.0, 1000, 1002).unwrap();
+            camera::Camera::new(k, camera::Distortion::H36m { radial: [-0.2, 0.25, -0.003], tangential: [-0.001, -0.0014] }).unwrap()
+        } else {
+            camera::Camera::pinhole(camera::Intrinsics::new(1000.0, 1000.0, 500.0, 500.0, 1000, 1000).unwrap())
+        };
+        let (g, ids) = graph(&[p]);
+        check(&Reprojection::new(ids[0], camera, Some((Point2::new(510.0, 490.0), 0.8)), 1.0), &g)?;
+    }
+
+    #[test]
+    fn bone_length(a in point(), b in point()) {
+        prop_assume!((a - b).norm() > 1e-3);
+        let (g, ids) = graph(&[a, b]);
+        check(&BoneLength::new(ids[0], ids[1], 0.3, 1.0), &g)?;
+    }
+
+    #[test]
+    fn depth_order_near_its_knee(a in point(), dz in -0.3..0.3f64, r in -3.0..3.0f64) {
+        // x = r dz spans the knee of S2 at 0.
+        let (g, ids) = graph(&[a, a + Vector3::new(0.1, 0.0, -dz)]);
+        check(&DepthOrder::new(ids[0], ids[1], r, Softplus::paper_s2(), 1.0), &g)?;
+    }
+
+    #[test]
+    fn shoulder_hip_parallel_near_its_knee(ls in point(), angle in -0.6..0.6f64, tilt in -0.5..0.5f64) {
+        // The shoulder line at `angle` from the hip line: cos(angle) spans t5 = 0.9.
+        let rs = ls - 0.35 * Vector3::new(angle.cos(), tilt, angle.sin());
+        let lh = ls + Vector3::new(0.0, 0.5, 0.0);
+        let rh = lh - Vector3::new(0.2, 0.0, 0.0);
+        let (g, ids) = graph(&[ls, rs, lh, rh]);
+        check(&ShoulderHipParallel::new(ids[0], ids[1], ids[2], ids[3]), &g)?;
+    }
+
+    #[test]
+    fn leg_suppression_near_its_knee(hip in point(), angle in 1.2..1.9f64, twist in -1.0..1.0f64) {
+        // The thigh at `angle` from the hip line: cos^2 spans t4 = cos^2 80 deg.
+        let other = hip - Vector3::new(0.2, 0.0, 0.0);
+        let dir = Vector3::new(angle.cos(), angle.sin() * twist.cos(), angle.sin() * twist.sin());
+        let knee = hip + 0.45 * dir;
+        let (g, ids) = graph(&[knee, hip, other]);
+        check(&LegSuppression::new(ids[0], ids[1], ids[2]), &g)?;
+        let mut s1 = LegSuppression::new(ids[0], ids[1], ids[2]);
+        s1.loss = Softplus::Rising { gamma: 1.0, beta: 50.0, threshold: 0.03 };
+        check(&s1, &g)?;
+    }
+}
+
+#[test]
+fn a_missing_keypoint_contributes_nothing() {
+    let (g, ids) = graph(&[Vector3::new(0.1, 0.2, 3.0)]);
+    let camera = camera::Camera::pinhole(
+        camera::Intrinsics::new(1000.0, 1000.0, 500.0, 500.0, 1000, 1000).unwrap(),
+    );
+    let e = Reprojection::new(ids[0], camera, None, 1.0);
+    let mut r = [1.0, 1.0];
+    e.residual(&g.vertices(), &mut r);
+    assert_eq!(r, [0.0, 0.0]);
+    assert_eq!(e.information(), graphopt::Information::Scalar(0.0));
+    let e = Reprojection::new(ids[0], camera, Some((Point2::new(0.0, 0.0), 0.25)), 2.0);
+    assert_eq!(e.information(), graphopt::Information::Scalar(0.5));
+}
