@@ -14,6 +14,7 @@ use std::env;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+mod eval;
 mod layers;
 #[cfg(test)]
 mod tidy;
@@ -23,6 +24,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("ci") => ci(),
         Some("layers") => layers::check(&project_root()),
+        Some("eval") => eval::run(&args[1..]),
         Some("help" | "-h" | "--help") | None => {
             println!("{USAGE}");
             Ok(())
@@ -42,7 +44,9 @@ const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
   ci       fmt check, clippy -D warnings, all tests, docs -D warnings, layering check
-  layers   check the crate dependency layering of ARCHITECTURE.md";
+  layers   check the crate dependency layering of ARCHITECTURE.md
+  eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole] [--params P.ron] [--quick]
+           lift Human3.6M with ground-truth 2D and print Eq. 37 MPJPE per action";
 
 /// The workspace root (the parent of this crate's manifest directory).
 pub(crate) fn project_root() -> PathBuf {

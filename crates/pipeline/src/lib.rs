@@ -1,0 +1,47 @@
+//! The G2O-Pose algorithm (Sun et al., Sensors 2022, Algorithm 1): a sequence of
+//! 2D poses and a camera in, a sequence of 3D poses out, in real time on a CPU.
+//!
+//! Step 1 recovers bone proportions from 2D sequences ([`recover_proportions`])
+//! and lengths at a supposed depth ([`spine_length_at_depth`], [`bone_lengths`]);
+//! a [`Lifter`] is then built once per person and camera and takes one 2D frame
+//! at a time ([`Lifter::lift`]), returning the 3D pose and [`Diagnostics`].
+//! [`lift_sequences`] lifts independent sequences in parallel. Every parameter is
+//! in [`Params`], with the paper's defaults, loadable from RON.
+//! [`synthetic`] animates a skeleton for tests, benchmarks and the demo.
+//!
+//! # Examples
+//!
+//! ```
+//! use camera::{Camera, Intrinsics};
+//! use pipeline::{Lifter, Params, synthetic};
+//! use skeleton::{Joint, Keypoint, Pose2};
+//!
+//! let camera = Camera::pinhole(Intrinsics::new(1145.0, 1145.0, 500.0, 500.0, 1000, 1000)?);
+//! let mut lifter = Lifter::new(camera, synthetic::LENGTHS_M, Params::default())?;
+//! for truth in synthetic::motion(10, 5.0) {
+//!     let mut frame = Pose2::default();
+//!     for j in Joint::ALL {
+//!         frame.joints[j.index()] = camera.project(&truth.get(j)).and_then(|px| Keypoint::new(px, 1.0));
+//!     }
+//!     let lifted = lifter.lift(&frame)?;
+//!     assert!(lifted.pose.is_some());
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![warn(clippy::print_stdout, clippy::print_stderr, clippy::unwrap_used)]
+
+pub use crate::batch::lift_sequences;
+pub use crate::error::Error;
+pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, StageReport};
+pub use crate::params::{Corrections as CorrectionSwitches, Params, Terms};
+pub use crate::proportions::{
+    bone_lengths, lengths_for_height, recover_proportions, spine_length_at_depth,
+};
+
+pub mod synthetic;
+
+mod batch;
+mod error;
+mod lifter;
+mod params;
+mod proportions;

@@ -1,0 +1,583 @@
+//! The streaming lifter: Algorithm 1, Steps 2-7, one frame at a time.
+
+use camera::{Camera, Intersections, Ray};
+use constraints::{
+    ArmRules, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
+    OrientationWeights, Reprojection, ShoulderHipParallel, Side, correct_arm, correct_leg,
+    correct_neck, orientation_score,
+};
+use graphopt::{
+    Derivatives, Edge, EdgeId, Graph, Information, Jacobians, LinearSolver, VertexId, Vertices,
+    Workspace,
+};
+use nalgebra::{Point3, Vector3};
+use skeleton::{Joint, NUM_BONES, NUM_JOINTS, Pose2, Pose3};
+
+use crate::error::Error;
+use crate::params::Params;
+
+/// What happened in one stage's solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageReport {
+    /// The final cost of the stage (graphopt's chi2 of its edges).
+    pub cost: f64,
+    /// LM iterations.
+    pub iterations: usize,
+}
+
+/// The corrections of one frame (Steps 4 and 6), for counting (Table 5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Corrections {
+    /// Left leg.
+    pub left_leg: Correction,
+    /// Right leg.
+    pub right_leg: Correction,
+    /// Neck.
+    pub neck: Correction,
+    /// Left arm.
+    pub left_arm: Correction,
+    /// Right arm.
+    pub right_arm: Correction,
+}
+
+impl Default for Corrections {
+    fn default() -> Self {
+        Self {
+            left_leg: Correction::Kept,
+            right_leg: Correction::Kept,
+            neck: Correction::Kept,
+            left_arm: Correction::Kept,
+            right_arm: Correction::Kept,
+        }
+    }
+}
+
+/// Per-frame diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Diagnostics {
+    /// The frame was solved (false for frames skipped by `interval` and gaps).
+    pub solved: bool,
+    /// Too few joints were detected: no pose for this frame.
+    pub gap: bool,
+    /// The pose was initialized afresh (first frame, or after a gap) instead of
+    /// warm-started from the previous frame.
+    pub reinitialized: bool,
+    /// The estimated Waist depth changed by less than `T` since the first frame:
+    /// the regime the paper validates (it stops outside it; this lifter goes on).
+    pub in_regime: bool,
+    /// The estimated depth change since the first frame, metres at the supposed
+    /// depth's scale (from the 2D torso size, Eq. 5).
+    pub depth_change_m: f64,
+    /// The orientation score `r` of Eq. 11 (0 when it cannot be computed).
+    pub orientation: f64,
+    /// The corrections made.
+    pub corrections: Corrections,
+    /// The leg solve (Step 5).
+    pub legs: StageReport,
+    /// The upper-body solve (Step 7).
+    pub upper: StageReport,
+}
+
+/// One lifted frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// The 3D pose in the camera frame, metres at the scale where the Waist is
+    /// about `supposed_depth_m` away; `None` for a gap.
+    pub pose: Option<Pose3>,
+    /// What the lifter did.
+    pub diagnostics: Diagnostics,
+}
+
+/// A prior on a joint's depth: `e = z - target`, metres.
+#[derive(Clone, Debug)]
+struct DepthPrior {
+    vertex: [VertexId; 1],
+    target: f64,
+    weight: f64,
+}
+
+impl Edge for DepthPrior {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[VertexId] {
+        &self.vertex
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        out[0] = v.get::<Vector3<f64>>(self.vertex[0]).z - self.target;
+    }
+    fn jacobians(&self, _: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        jac.vertex_mut(0).copy_from_slice(&[0.0, 0.0, 1.0]);
+        Derivatives::Analytic
+    }
+    fn information(&self) -> Information<'_> {
+        Information::Scalar(self.weight)
+    }
+}
+
+/// The `S2` of the depth-order terms with `beta` per metre from the parameters.
+fn depth_order_loss(p: &Params) -> constraints::Softplus {
+    constraints::Softplus::Falling { gamma: 100.0, beta: p.terms.depth_order_beta_per_m }
+}
+
+/// One of the two per-frame graphs with its cached solver structure.
+#[derive(Debug)]
+struct Stage {
+    graph: Graph,
+    workspace: Workspace,
+    /// Joint -> vertex, for the joints in this graph.
+    vertex: [Option<VertexId>; NUM_JOINTS],
+    /// Joint -> reprojection edge, for the free joints.
+    reprojection: [Option<EdgeId>; NUM_JOINTS],
+    /// Depth-order edges whose `r` changes every frame.
+    depth_orders: Vec<EdgeId>,
+    /// The Waist depth prior (legs only).
+    waist_prior: Option<EdgeId>,
+}
+
+const LEG_JOINTS: [Joint; 7] = [
+    Joint::Waist,
+    Joint::LeftHip,
+    Joint::LeftKnee,
+    Joint::LeftAnkle,
+    Joint::RightHip,
+    Joint::RightKnee,
+    Joint::RightAnkle,
+];
+const UPPER_FREE: [Joint; 8] = [
+    Joint::Neck,
+    Joint::Head,
+    Joint::LeftShoulder,
+    Joint::LeftElbow,
+    Joint::LeftWrist,
+    Joint::RightShoulder,
+    Joint::RightElbow,
+    Joint::RightWrist,
+];
+const UPPER_FIXED: [Joint; 3] = [Joint::Waist, Joint::LeftHip, Joint::RightHip];
+
+/// The G2O-Pose lifter for one person seen by one camera: built once with the
+/// person's bone lengths, then fed one 2D frame at a time ([`Lifter::lift`]).
+///
+/// Each frame is Steps 3-7 of Algorithm 1: the orientation score (Eq. 11), the
+/// leg corrections, a solve of the legs, the neck and arm corrections, and a
+/// solve of the upper body with the hips fixed, warm-started from the previous
+/// frame. The two graphs are built once; a frame only updates their
+/// observations, so the steady state allocates nothing.
+#[derive(Debug)]
+pub struct Lifter {
+    camera: Camera,
+    params: Params,
+    lengths: [f64; NUM_BONES],
+    legs: Stage,
+    upper: Stage,
+    previous: Option<Pose3>,
+    /// The pose before `previous`, for the velocity of the warm start.
+    before: Option<Pose3>,
+    frames: usize,
+    first_depth: Option<f64>,
+    last: Option<Frame>,
+    solver: graphopt::Params,
+}
+
+impl Lifter {
+    /// A lifter for bone lengths `lengths_m` (metres at the supposed depth, e.g.
+    /// from [`crate::spine_length_at_depth`] and [`crate::bone_lengths`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadParameter`] for invalid parameters or a bone length that is not
+    /// positive.
+    pub fn new(camera: Camera, lengths_m: [f64; NUM_BONES], params: Params) -> Result<Self, Error> {
+        params.validate()?;
+        if lengths_m.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
+            return Err(Error::BadParameter {
+                name: "lengths_m",
+                message: "every bone length must be positive".into(),
+            });
+        }
+        let f = 0.5 * (camera.intrinsics().fx() + camera.intrinsics().fy());
+        let reprojection_weight = params.terms.reprojection * (params.supposed_depth_m / f).powi(2);
+        let legs = Self::leg_stage(&camera, &lengths_m, &params, reprojection_weight)?;
+        let upper = Self::upper_stage(&camera, &lengths_m, &params, reprojection_weight)?;
+        let solver = graphopt::Params {
+            max_iterations: params.max_iterations,
+            rel_cost_tol: params.solver_rel_tol,
+            ..graphopt::Params::default()
+        };
+        Ok(Self {
+            camera,
+            params,
+            lengths: lengths_m,
+            legs,
+            upper,
+            previous: None,
+            before: None,
+            frames: 0,
+            first_depth: None,
+            last: None,
+            solver,
+        })
+    }
+
+    /// Starts the next frame from `pose` instead of the previous result (or,
+    /// with `None`, from a fresh initialization), e.g. a known first pose.
+    pub fn seed(&mut self, pose: Option<Pose3>) {
+        self.previous = pose;
+        self.before = None;
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The bone lengths, metres.
+    pub fn lengths(&self) -> &[f64; NUM_BONES] {
+        &self.lengths
+    }
+
+    fn add_joints(
+        graph: &mut Graph,
+        joints: &[Joint],
+        vertex: &mut [Option<VertexId>; NUM_JOINTS],
+    ) {
+        for &j in joints {
+            vertex[j.index()] = Some(graph.add_vertex(Vector3::new(0.0, 0.0, 1.0)));
+        }
+    }
+
+    fn add_bones(
+        graph: &mut Graph,
+        vertex: &[Option<VertexId>; NUM_JOINTS],
+        lengths: &[f64; NUM_BONES],
+        bones: &[Joint],
+        weight: f64,
+    ) -> Result<(), Error> {
+        for &child in bones {
+            let (Some(bone), Some(parent)) = (child.bone(), child.parent()) else { continue };
+            if let (Some(a), Some(b)) = (vertex[child.index()], vertex[parent.index()]) {
+                graph.add_edge(BoneLength::new(a, b, lengths[bone.index()], weight))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn add_reprojections(
+        graph: &mut Graph,
+        stage_vertex: &[Option<VertexId>; NUM_JOINTS],
+        joints: &[Joint],
+        camera: &Camera,
+        weight: f64,
+    ) -> Result<[Option<EdgeId>; NUM_JOINTS], Error> {
+        let mut out = [None; NUM_JOINTS];
+        for &j in joints {
+            if let Some(v) = stage_vertex[j.index()] {
+                out[j.index()] = Some(graph.add_edge(Reprojection::new(v, *camera, None, weight))?);
+            }
+        }
+        Ok(out)
+    }
+
+    fn leg_stage(
+        camera: &Camera,
+        lengths: &[f64; NUM_BONES],
+        p: &Params,
+        wr: f64,
+    ) -> Result<Stage, Error> {
+        let mut graph = Graph::new();
+        let mut vertex = [None; NUM_JOINTS];
+        Self::add_joints(&mut graph, &LEG_JOINTS, &mut vertex);
+        let reprojection = Self::add_reprojections(&mut graph, &vertex, &LEG_JOINTS, camera, wr)?;
+        Self::add_bones(&mut graph, &vertex, lengths, &LEG_JOINTS[1..], p.terms.bone_length)?;
+        let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
+        let mut o2 = DepthOrder::lower_body(v(Joint::LeftHip), v(Joint::RightHip), 0.0);
+        o2.weight = p.terms.orientation;
+        o2.loss = depth_order_loss(p);
+        let depth_orders = vec![graph.add_edge(o2)?];
+        for (knee, hip, other) in [
+            (Joint::LeftKnee, Joint::LeftHip, Joint::RightHip),
+            (Joint::RightKnee, Joint::RightHip, Joint::LeftHip),
+        ] {
+            let mut e = LegSuppression::new(v(knee), v(hip), v(other));
+            e.weight = p.terms.leg_suppression;
+            graph.add_edge(e)?;
+        }
+        let waist_prior = Some(graph.add_edge(DepthPrior {
+            vertex: [v(Joint::Waist)],
+            target: p.supposed_depth_m,
+            weight: p.terms.waist_depth,
+        })?);
+        let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
+        Ok(Stage { graph, workspace, vertex, reprojection, depth_orders, waist_prior })
+    }
+
+    fn upper_stage(
+        camera: &Camera,
+        lengths: &[f64; NUM_BONES],
+        p: &Params,
+        wr: f64,
+    ) -> Result<Stage, Error> {
+        let mut graph = Graph::new();
+        let mut vertex = [None; NUM_JOINTS];
+        Self::add_joints(&mut graph, &UPPER_FIXED, &mut vertex);
+        Self::add_joints(&mut graph, &UPPER_FREE, &mut vertex);
+        for j in UPPER_FIXED {
+            if let Some(id) = vertex[j.index()] {
+                graph.set_fixed(id, true);
+            }
+        }
+        let reprojection = Self::add_reprojections(&mut graph, &vertex, &UPPER_FREE, camera, wr)?;
+        Self::add_bones(&mut graph, &vertex, lengths, &UPPER_FREE, p.terms.bone_length)?;
+        let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
+        let t = &p.terms;
+        let mut edges = [
+            (
+                DepthOrder::upper_body(v(Joint::LeftShoulder), v(Joint::RightShoulder), 0.0),
+                t.orientation,
+            ),
+            (
+                DepthOrder::left_arm(v(Joint::LeftElbow), v(Joint::LeftShoulder), 0.0),
+                t.arm_suppression,
+            ),
+            (
+                DepthOrder::right_arm(v(Joint::RightShoulder), v(Joint::RightElbow), 0.0),
+                t.arm_suppression,
+            ),
+        ];
+        let mut depth_orders = Vec::new();
+        for (e, w) in &mut edges {
+            e.weight = *w;
+            e.loss = depth_order_loss(p);
+            depth_orders.push(graph.add_edge(e.clone())?);
+        }
+        let mut a = ShoulderHipParallel::new(
+            v(Joint::LeftShoulder),
+            v(Joint::RightShoulder),
+            v(Joint::LeftHip),
+            v(Joint::RightHip),
+        );
+        a.weight = t.shoulder_hip;
+        graph.add_edge(a)?;
+        let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
+        Ok(Stage { graph, workspace, vertex, reprojection, depth_orders, waist_prior: None })
+    }
+
+    /// Lifts one 2D frame.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Optimizer`] only if a residual becomes NaN, which the edges are
+    /// written to prevent.
+    pub fn lift(&mut self, frame: &Pose2) -> Result<Frame, Error> {
+        let index = self.frames;
+        self.frames += 1;
+        if frame.detected() < self.params.min_joints {
+            self.previous = None;
+            self.before = None;
+            let out = Frame {
+                pose: None,
+                diagnostics: Diagnostics { gap: true, ..Diagnostics::default() },
+            };
+            self.last = Some(out);
+            return Ok(out);
+        }
+        if !index.is_multiple_of(self.params.interval)
+            && let Some(last) = self.last.filter(|l| l.pose.is_some())
+        {
+            let mut out = last;
+            out.diagnostics.solved = false;
+            return Ok(out);
+        }
+        let mut d = Diagnostics { solved: true, ..Diagnostics::default() };
+        // Depth regime, from the torso's 2D size (Eq. 5).
+        if let Some(size) = self.torso_size(frame) {
+            let depth = self.lengths[0] / size;
+            let first = *self.first_depth.get_or_insert(depth);
+            d.depth_change_m = depth - first;
+        }
+        d.in_regime = d.depth_change_m.abs() < self.params.depth_threshold_m;
+
+        // Step 3: orientation.
+        let r = orientation_score(frame, &OrientationWeights::default()).unwrap_or(0.0);
+        d.orientation = r;
+
+        // Step 2 (or warm start).
+        let mut pose = match (self.previous, self.before) {
+            (Some(p), Some(b)) => {
+                let k = self.params.velocity_warm_start;
+                Pose3 {
+                    positions_m: std::array::from_fn(|j| {
+                        p.positions_m[j] + (p.positions_m[j] - b.positions_m[j]) * k
+                    }),
+                }
+            }
+            (Some(p), None) => p,
+            (None, _) => {
+                d.reinitialized = true;
+                self.initial_pose(frame, r)
+            }
+        };
+        // Step 4: legs.
+        let c = &self.params.corrections;
+        if c.legs {
+            d.corrections.left_leg = correct_leg(&mut pose, Side::Left, &LegRules::default());
+            d.corrections.right_leg = correct_leg(&mut pose, Side::Right, &LegRules::default());
+        }
+        // Step 5: solve the legs.
+        d.legs = Self::solve(
+            &mut self.legs,
+            &mut pose,
+            frame,
+            r,
+            &LEG_JOINTS,
+            &self.solver,
+            self.params.supposed_depth_m,
+        )?;
+        // Step 6: neck and arms.
+        if c.neck {
+            d.corrections.neck = correct_neck(&mut pose, &NeckRules::default());
+        }
+        if c.arms {
+            d.corrections.left_arm = correct_arm(&mut pose, Side::Left, &ArmRules::default());
+            d.corrections.right_arm = correct_arm(&mut pose, Side::Right, &ArmRules::default());
+        }
+        // Step 7: solve the upper body with the hips fixed.
+        let all: [Joint; 11] = [
+            Joint::Waist,
+            Joint::LeftHip,
+            Joint::RightHip,
+            Joint::Neck,
+            Joint::Head,
+            Joint::LeftShoulder,
+            Joint::LeftElbow,
+            Joint::LeftWrist,
+            Joint::RightShoulder,
+            Joint::RightElbow,
+            Joint::RightWrist,
+        ];
+        d.upper = Self::solve(
+            &mut self.upper,
+            &mut pose,
+            frame,
+            r,
+            &all,
+            &self.solver,
+            self.params.supposed_depth_m,
+        )?;
+
+        self.before = self.previous;
+        self.previous = Some(pose);
+        let out = Frame { pose: Some(pose), diagnostics: d };
+        self.last = Some(out);
+        Ok(out)
+    }
+
+    /// Loads `pose` and `frame` into a stage, solves, and writes the result back.
+    fn solve(
+        stage: &mut Stage,
+        pose: &mut Pose3,
+        frame: &Pose2,
+        r: f64,
+        joints: &[Joint],
+        params: &graphopt::Params,
+        depth: f64,
+    ) -> Result<StageReport, Error> {
+        for &j in joints {
+            if let Some(v) = stage.vertex[j.index()]
+                && let Some(x) = stage.graph.vertex_mut::<Vector3<f64>>(v)
+            {
+                *x = pose.get(j).coords;
+            }
+            if let Some(e) = stage.reprojection[j.index()]
+                && let Some(edge) = stage.graph.edge_mut::<Reprojection>(e)
+            {
+                edge.observed = frame.get(j).map(|k| (k.pixel(), k.confidence()));
+            }
+        }
+        for &e in &stage.depth_orders {
+            if let Some(edge) = stage.graph.edge_mut::<DepthOrder>(e) {
+                edge.r = r;
+            }
+        }
+        if let Some(e) = stage.waist_prior
+            && let Some(edge) = stage.graph.edge_mut::<DepthPrior>(e)
+        {
+            edge.target = depth;
+        }
+        let report = stage.workspace.optimize(&mut stage.graph, params)?;
+        for &j in joints {
+            if let Some(v) = stage.vertex[j.index()]
+                && !stage.graph.is_fixed(v)
+                && let Some(x) = stage.graph.vertex::<Vector3<f64>>(v)
+            {
+                pose.positions_m[j.index()] = Point3::from(*x);
+            }
+        }
+        Ok(StageReport { cost: report.final_chi2, iterations: report.iterations })
+    }
+
+    /// The normalized 2D torso size of Eq. 5 (the spine length at depth 1).
+    fn torso_size(&self, frame: &Pose2) -> Option<f64> {
+        crate::proportions::torso_size(frame, &self.camera)
+    }
+
+    /// Step 2: the initial pose of a sequence (or after a gap).
+    ///
+    /// With `ray_initialization`, the Waist goes on its ray at the supposed
+    /// depth and every other joint, parent first, on its own ray at its bone
+    /// length from its parent: of the two solutions, the hips and shoulders take
+    /// the one the orientation score asks for (left deeper when `r > 0`), and
+    /// every other joint the deeper one if it is lower in the image than its
+    /// parent, else the nearer (a camera at or above chest height); the
+    /// corrections then revisit the limbs. Without
+    /// it, the paper's planar back-projection at the supposed depth.
+    fn initial_pose(&self, frame: &Pose2, r: f64) -> Pose3 {
+        let d = self.params.supposed_depth_m;
+        let ray = |j: Joint| frame.get(j).and_then(|k| self.camera.back_project(&k.pixel()).ok());
+        let mut p = [Point3::new(0.0, 0.0, d); NUM_JOINTS];
+        let waist_ray = ray(Joint::Waist).or_else(|| Ray::through(&Point3::new(0.0, 0.0, 1.0)));
+        if let Some(w) = waist_ray {
+            p[0] = w.at(d / w.direction.z.max(1e-6));
+        }
+        for j in &Joint::ALL[1..] {
+            let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
+            let base = p[parent.index()];
+            let length = self.lengths[bone.index()];
+            let Some(ray) = ray(*j) else {
+                // Undetected: hang below the parent; the bones and priors place it.
+                p[j.index()] = base + Vector3::new(0.0, length, 0.0);
+                continue;
+            };
+            if !self.params.ray_initialization {
+                p[j.index()] = ray.at(d / ray.direction.z.max(1e-6));
+                continue;
+            }
+            let below = frame
+                .get(*j)
+                .zip(frame.get(parent))
+                .is_some_and(|(c, p)| c.pixel().y > p.pixel().y);
+            let deeper = match j {
+                Joint::LeftHip | Joint::LeftShoulder => r > 0.0,
+                Joint::RightHip | Joint::RightShoulder => r < 0.0,
+                // A camera at or above chest height sees what is lower in the
+                // image farther away (docs/pipeline.md).
+                _ => below,
+            };
+            let t = match ray.sphere_intersections(&base, length) {
+                Intersections::Two(near, far) => {
+                    if deeper {
+                        far
+                    } else {
+                        near
+                    }
+                }
+                Intersections::One(t) => t,
+                // The ray passes farther than the bone: the closest point.
+                Intersections::None => ray.direction.dot(&base.coords).max(1e-3),
+            };
+            p[j.index()] = ray.at(t);
+        }
+        Pose3 { positions_m: p }
+    }
+}

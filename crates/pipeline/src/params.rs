@@ -1,0 +1,227 @@
+//! Every parameter of the lifter, with the paper's defaults and their sources.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+
+/// All parameters of the G2O-Pose lifter. Defaults are the paper's where it
+/// gives one, otherwise the decision recorded in docs/pipeline.md.
+/// Loadable from and savable to RON ([`Params::from_ron`], [`Params::to_ron`]);
+/// missing fields take their defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// The supposed depth of the Waist, `d_s`, metres (Section 3.1.2). Paper: 5.
+    pub supposed_depth_m: f64,
+    /// The depth-change threshold `T`, metres (Algorithm 1): frames whose
+    /// estimated Waist depth moved more than this from the first frame are
+    /// flagged out of the validated regime (the paper stops there; we keep
+    /// going). Paper: 0.3.
+    pub depth_threshold_m: f64,
+    /// Solve every `interval`-th frame (the paper uses 4); other frames repeat
+    /// the last solved pose. Default: 1.
+    pub interval: usize,
+    /// The outlier threshold `alpha` of Eq. 4 on the summed absolute deviation of
+    /// an action's proportions. The paper gives no value. Default: 0.5.
+    pub proportion_outlier: f64,
+    /// Recover proportions as the ratio of per-view maxima `max l_i / max l_0`
+    /// (true) or literally as Eq. 1, the maximum of per-frame ratios (false),
+    /// which a foreshortened spine inflates (paper notes, point 2). Default: true.
+    pub proportion_ratio_of_maxima: bool,
+    /// The spine length at the supposed depth is this quantile of the per-frame
+    /// values of Eq. 5 (the paper averages them; a foreshortened spine makes the
+    /// mean short, docs/pipeline.md). `None`: the paper's mean. Default: 0.9.
+    pub spine_quantile: Option<f64>,
+    /// Per action, take each bone's proportion from the view where it is largest
+    /// (least foreshortened) instead of averaging the views as Eq. 2 does.
+    /// Measured on S1, S5 and S6 with ground-truth 2D (docs/pipeline.md).
+    /// Default: true.
+    pub proportion_view_max: bool,
+    /// Average each bone's proportion with its mirror (the human skeleton is
+    /// symmetric). Default: true.
+    pub symmetric_proportions: bool,
+    /// Term weights and switches.
+    pub terms: Terms,
+    /// Which corrections run.
+    pub corrections: Corrections,
+    /// Solver iterations per stage. Default: 10.
+    pub max_iterations: usize,
+    /// A stage's solve stops when an LM step lowers its cost by less than this
+    /// fraction (graphopt's `rel_cost_tol`). Default: 1e-3: a warm-started
+    /// frame needs millimetres, not machine precision (docs/pipeline.md).
+    pub solver_rel_tol: f64,
+    /// The warm start of a frame is the previous pose moved on by this fraction
+    /// of its last change (a constant-velocity prediction; 0 is the paper's
+    /// plain warm start). A limb that swings through the image plane, where its
+    /// two depth solutions meet, then carries on onto the right one instead of
+    /// taking either (docs/pipeline.md). Default: 1.
+    pub velocity_warm_start: f64,
+    /// A frame with fewer detected joints is a gap. Default: 8.
+    pub min_joints: usize,
+    /// Initialize each joint on its camera ray at its bone length from its
+    /// parent (true) rather than the paper's planar back-projection at `d_s`
+    /// (false). Default: true (docs/pipeline.md).
+    pub ray_initialization: bool,
+}
+
+/// Weights of the loss terms of Eq. 21. A weight of zero switches the term off
+/// (for the ablation of Figure 16).
+///
+/// Reprojection residuals are measured in metres at the supposed depth (pixels
+/// divided by `f / d_s`), so every weight compares like with like; the paper
+/// gives no weights (paper notes, point 6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Terms {
+    /// `E_R`, Eq. 22. Default: 1.
+    pub reprojection: f64,
+    /// `E_L`, Eq. 23. Default: 10 (bones ten times stiffer than reprojection).
+    pub bone_length: f64,
+    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 1e-3.
+    pub orientation: f64,
+    /// `E_A`, Eq. 27. Default: 1e-3.
+    pub shoulder_hip: f64,
+    /// `E_Rleg`, Eqs. 17-18. Default: 1e-3.
+    pub leg_suppression: f64,
+    /// `E_arm`, Eq. 20. Default: 1e-3.
+    pub arm_suppression: f64,
+    /// `beta` of the `S2` loss in the depth-order terms (`E_O1`, `E_O2`,
+    /// `E_arm`), per metre of `r * depth difference`. The paper's `beta = 10` with
+    /// `x` in millimetres, i.e. `1e4` per metre: a sharp hinge that stops pushing
+    /// once the order is right, where `beta = 10` per metre would push every
+    /// correct pose further (docs/pipeline.md has the measurement). Default: 1e4.
+    pub depth_order_beta_per_m: f64,
+    /// A prior holding the Waist at `d_s` (the paper has none; without it the
+    /// body slides along the rays, paper notes, point 1). Default: 1.
+    pub waist_depth: f64,
+}
+
+/// Which reverse-joint corrections of Section 3.3 run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Corrections {
+    /// Legs, 3.3.1. Default: on.
+    pub legs: bool,
+    /// Neck, 3.3.2 (1). Default: on.
+    pub neck: bool,
+    /// Arms, 3.3.2 (2). Default: on.
+    pub arms: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            supposed_depth_m: 5.0,
+            depth_threshold_m: 0.3,
+            interval: 1,
+            proportion_outlier: 0.5,
+            proportion_ratio_of_maxima: true,
+            symmetric_proportions: true,
+            proportion_view_max: true,
+            spine_quantile: Some(0.9),
+            terms: Terms::default(),
+            corrections: Corrections::default(),
+            max_iterations: 10,
+            solver_rel_tol: 1e-3,
+            velocity_warm_start: 1.0,
+            min_joints: 8,
+            ray_initialization: true,
+        }
+    }
+}
+
+impl Default for Terms {
+    fn default() -> Self {
+        Self {
+            reprojection: 1.0,
+            bone_length: 10.0,
+            orientation: 1e-3,
+            shoulder_hip: 1e-3,
+            leg_suppression: 1e-3,
+            arm_suppression: 1e-3,
+            depth_order_beta_per_m: 1e4,
+            waist_depth: 1.0,
+        }
+    }
+}
+
+impl Default for Corrections {
+    fn default() -> Self {
+        Self { legs: true, neck: true, arms: true }
+    }
+}
+
+impl Params {
+    /// Checks every range.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadParameter`] naming the first bad one.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad =
+            |name, message: &str| Err(Error::BadParameter { name, message: message.to_string() });
+        if !(self.supposed_depth_m.is_finite() && self.supposed_depth_m > 0.0) {
+            return bad("supposed_depth_m", "must be positive");
+        }
+        if !(self.depth_threshold_m.is_finite() && self.depth_threshold_m > 0.0) {
+            return bad("depth_threshold_m", "must be positive");
+        }
+        if let Some(q) = self.spine_quantile
+            && !(0.0..=1.0).contains(&q)
+        {
+            return bad("spine_quantile", "must be between 0 and 1");
+        }
+        if !(self.velocity_warm_start.is_finite()
+            && (0.0..=2.0).contains(&self.velocity_warm_start))
+        {
+            return bad("velocity_warm_start", "must be between 0 and 2");
+        }
+        if self.interval == 0 {
+            return bad("interval", "must be at least 1");
+        }
+        if !(self.solver_rel_tol.is_finite() && self.solver_rel_tol >= 0.0) {
+            return bad("solver_rel_tol", "must be a non-negative number");
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations", "must be at least 1");
+        }
+        let t = &self.terms;
+        for (name, w) in [
+            ("terms.reprojection", t.reprojection),
+            ("terms.bone_length", t.bone_length),
+            ("terms.orientation", t.orientation),
+            ("terms.shoulder_hip", t.shoulder_hip),
+            ("terms.leg_suppression", t.leg_suppression),
+            ("terms.arm_suppression", t.arm_suppression),
+            ("terms.waist_depth", t.waist_depth),
+            ("terms.depth_order_beta_per_m", t.depth_order_beta_per_m),
+        ] {
+            if !(w.is_finite() && w >= 0.0) {
+                return bad(name, "must be a non-negative number");
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses RON; missing fields take their defaults.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Ron`] for malformed RON or an unknown field, [`Error::BadParameter`]
+    /// for a value out of range.
+    pub fn from_ron(text: &str) -> Result<Self, Error> {
+        let p: Params = ron::from_str(text).map_err(|e| Error::Ron(e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Writes RON.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Ron`] if serialization fails.
+    pub fn to_ron(&self) -> Result<String, Error> {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .map_err(|e| Error::Ron(e.to_string()))
+    }
+}

@@ -1,0 +1,189 @@
+//! Step 1 of Algorithm 1: bone proportions from 2D sequences (Section 3.1.1,
+//! Eqs. 1-4) and bone lengths at the supposed depth (Section 3.1.2, Eqs. 5-6).
+
+use camera::Camera;
+use skeleton::{Bone, Joint, NUM_BONES, Pose2};
+
+use crate::error::Error;
+use crate::params::Params;
+
+/// Bone proportions recovered from any number of actions, each seen from any
+/// number of views, each a sequence of 2D frames (Eqs. 1-4).
+///
+/// Per view, bone `i`'s proportion is `max_f l_i / max_f l_0` over the frames
+/// where it is detected (or, with `proportion_ratio_of_maxima` off, Eq. 1
+/// literally: `max_f (l_i / l_0)`); per action, views are averaged (Eq. 2) or,
+/// with `proportion_view_max`, the largest view value is taken (the view that
+/// foreshortens the bone least),
+/// actions are averaged (Eq. 3), and actions whose proportions deviate from the
+/// average by more than `alpha` (summed absolute difference, Eq. 4) are dropped
+/// and the rest re-averaged. With `symmetric_proportions`, left and right bones
+/// share the mean of their two values. The spine (bone 0) is 1.
+///
+/// # Errors
+///
+/// [`Error::Proportions`] if no view shows the spine and every bone at least once.
+pub fn recover_proportions(
+    actions: &[Vec<Vec<Pose2>>],
+    params: &Params,
+) -> Result<[f64; NUM_BONES], Error> {
+    let mut per_action = Vec::new();
+    for views in actions {
+        let mut sum = [0.0f64; NUM_BONES];
+        let mut count = [0usize; NUM_BONES];
+        for frames in views {
+            if let Some(s) = view_proportions(frames, params.proportion_ratio_of_maxima) {
+                for i in 0..NUM_BONES {
+                    if let Some(v) = s[i] {
+                        if params.proportion_view_max {
+                            sum[i] = sum[i].max(v);
+                            count[i] = 1;
+                        } else {
+                            sum[i] += v;
+                            count[i] += 1;
+                        }
+                    }
+                }
+            }
+        }
+        if count.iter().all(|&c| c > 0) {
+            let mut s = [0.0; NUM_BONES];
+            for i in 0..NUM_BONES {
+                s[i] = sum[i] / count[i] as f64;
+            }
+            per_action.push(s);
+        }
+    }
+    if per_action.is_empty() {
+        return Err(Error::Proportions("no view shows the spine and every bone".into()));
+    }
+    let mean = |set: &[&[f64; NUM_BONES]]| {
+        let mut m = [0.0; NUM_BONES];
+        for s in set {
+            for i in 0..NUM_BONES {
+                m[i] += s[i] / set.len() as f64;
+            }
+        }
+        m
+    };
+    let all: Vec<&[f64; NUM_BONES]> = per_action.iter().collect();
+    let first = mean(&all);
+    let kept: Vec<&[f64; NUM_BONES]> = per_action
+        .iter()
+        .filter(|s| {
+            s.iter().zip(&first).map(|(a, b)| (a - b).abs()).sum::<f64>()
+                <= params.proportion_outlier
+        })
+        .collect();
+    let mut s = if kept.is_empty() { first } else { mean(&kept) };
+    if params.symmetric_proportions {
+        let copy = s;
+        for b in Bone::all() {
+            s[b.index()] = 0.5 * (copy[b.index()] + copy[b.mirror().index()]);
+        }
+    }
+    Ok(s)
+}
+
+/// One view's proportions; `None` if the spine is never seen.
+fn view_proportions(frames: &[Pose2], ratio_of_maxima: bool) -> Option<[Option<f64>; NUM_BONES]> {
+    let mut max_len = [0.0f64; NUM_BONES];
+    let mut max_ratio = [None::<f64>; NUM_BONES];
+    for f in frames {
+        let l = f.bone_lengths_px();
+        for i in 0..NUM_BONES {
+            if let Some(v) = l[i] {
+                max_len[i] = max_len[i].max(v);
+            }
+        }
+        if let Some(spine) = l[0].filter(|&s| s > 1e-9) {
+            for i in 0..NUM_BONES {
+                if let Some(v) = l[i] {
+                    let r = v / spine;
+                    max_ratio[i] = Some(max_ratio[i].map_or(r, |m: f64| m.max(r)));
+                }
+            }
+        }
+    }
+    if max_len[0] <= 1e-9 {
+        return None;
+    }
+    let mut out = [None; NUM_BONES];
+    for i in 0..NUM_BONES {
+        out[i] = if ratio_of_maxima {
+            (max_len[i] > 0.0).then(|| max_len[i] / max_len[0])
+        } else {
+            max_ratio[i]
+        };
+    }
+    Some(out)
+}
+
+/// The spine length at the supposed depth (Eq. 5, with its sign corrected),
+/// over the frames that show the six joints it uses: their mean (the paper) with
+/// `quantile: None`, else that quantile of the per-frame values.
+///
+/// Per frame, with `n(J)` the undistorted normalized image point of joint `J`:
+/// `L0 = d |(n(Neck) - n(Waist)) + 0.5 (n(LShoulder) + n(RShoulder) - n(LHip) - n(RHip))| / 2`,
+/// the mean of the Neck–Waist and shoulder–hip distances at depth `d`. The
+/// paper's Eq. 5 writes `R0 - R1`, which points the other way and cancels the
+/// second term (paper notes, point 3).
+///
+/// # Errors
+///
+/// [`Error::Proportions`] if no frame shows all six joints.
+pub fn spine_length_at_depth(
+    frames: &[Pose2],
+    camera: &Camera,
+    depth_m: f64,
+    quantile: Option<f64>,
+) -> Result<f64, Error> {
+    let mut values: Vec<f64> =
+        frames.iter().filter_map(|f| torso_size(f, camera)).map(|s| depth_m * s).collect();
+    if values.is_empty() {
+        return Err(Error::Proportions(
+            "no frame shows the waist, neck, shoulders and hips".into(),
+        ));
+    }
+    Ok(match quantile {
+        None => values.iter().sum::<f64>() / values.len() as f64,
+        Some(q) => {
+            values.sort_by(f64::total_cmp);
+            values[((values.len() - 1) as f64 * q).round() as usize]
+        }
+    })
+}
+
+/// One frame's term of Eq. 5 at depth 1 (normalized units), if it shows the
+/// Waist, Neck, both shoulders and both hips.
+pub(crate) fn torso_size(frame: &Pose2, camera: &Camera) -> Option<f64> {
+    use Joint::*;
+    let point =
+        |j: Joint| frame.get(j).and_then(|k| camera.normalized(&k.pixel()).ok()).map(|p| p.coords);
+    let (w, nk, ls, rs, lh, rh) = (
+        point(Waist)?,
+        point(Neck)?,
+        point(LeftShoulder)?,
+        point(RightShoulder)?,
+        point(LeftHip)?,
+        point(RightHip)?,
+    );
+    Some(((nk - w) + 0.5 * (ls + rs - lh - rh)).norm() / 2.0)
+}
+
+/// Bone lengths from proportions and a spine length (Eq. 6: `L_j = s_j L_0`).
+pub fn bone_lengths(proportions: &[f64; NUM_BONES], spine_m: f64) -> [f64; NUM_BONES] {
+    proportions.map(|s| s * spine_m)
+}
+
+/// Bone lengths for a person of known standing height, from proportions: the
+/// height is taken as `1.1 (shin + thigh + spine + neck-head)`, the chain from
+/// ankle to the model's Head plus about a tenth for the feet and the crown.
+/// An approximation for users who know the height and nothing else.
+pub fn lengths_for_height(proportions: &[f64; NUM_BONES], height_m: f64) -> [f64; NUM_BONES] {
+    let chain = proportions[Joint::LeftAnkle.index() - 1]
+        + proportions[Joint::LeftKnee.index() - 1]
+        + proportions[0]
+        + proportions[Joint::Head.index() - 1];
+    bone_lengths(proportions, height_m / (1.1 * chain))
+}

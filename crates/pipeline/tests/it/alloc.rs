@@ -1,0 +1,59 @@
+//! The lifter allocates nothing per frame in the steady state.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use pipeline::{Lifter, Params, synthetic};
+
+use crate::{camera, project};
+
+struct Counting;
+
+thread_local! {
+    static ON: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; the counter is a thread-local Cell.
+#[expect(unsafe_code, reason = "a counting global allocator needs `unsafe impl GlobalAlloc`")]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ON.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
+        if ON.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+#[test]
+fn steady_state_lifting_allocates_nothing() {
+    let cam = camera();
+    let inputs: Vec<_> = synthetic::motion(300, 5.0).iter().map(|t| project(&cam, t)).collect();
+    let mut lifter = Lifter::new(cam, synthetic::LENGTHS_M, Params::default()).unwrap();
+    for f in &inputs[..50] {
+        lifter.lift(f).unwrap();
+    }
+    COUNT.with(|c| c.set(0));
+    ON.with(|c| c.set(true));
+    for f in &inputs[50..] {
+        lifter.lift(f).unwrap();
+    }
+    ON.with(|c| c.set(false));
+    let n = COUNT.with(Cell::get);
+    assert_eq!(n, 0, "250 warm frames allocated {n} times");
+}

@@ -1,0 +1,171 @@
+//! The lifter on a synthetic motion, and its contracts.
+
+use pipeline::{
+    Lifter, Params, bone_lengths, lift_sequences, recover_proportions, spine_length_at_depth,
+    synthetic,
+};
+use skeleton::{Joint, Pose2};
+
+use crate::{camera, mpjpe_mm, project};
+
+fn frames(n: usize) -> (Vec<skeleton::Pose3>, Vec<Pose2>) {
+    let cam = camera();
+    let truth = synthetic::motion(n, 5.0);
+    let inputs = truth.iter().map(|t| project(&cam, t)).collect();
+    (truth, inputs)
+}
+
+#[test]
+fn a_synthetic_walk_is_recovered() {
+    // Step 1 from the 2D alone, then the streaming lifter over 20 s of walking,
+    // turning and arm raises.
+    let (truth, inputs) = frames(1000);
+    let params = Params::default();
+    let proportions = recover_proportions(&[vec![inputs.clone()]], &params).unwrap();
+    let spine =
+        spine_length_at_depth(&inputs, &camera(), params.supposed_depth_m, params.spine_quantile)
+            .unwrap();
+    let lengths = bone_lengths(&proportions, spine);
+    let mut lifter = Lifter::new(camera(), lengths, params.clone()).unwrap();
+    let mut errors = Vec::new();
+    let mut worst_bone = 0.0f64;
+    for (t, f) in truth.iter().zip(&inputs) {
+        let out = lifter.lift(f).unwrap();
+        let pose = out.pose.unwrap();
+        assert!(pose.positions_m.iter().all(|p| p.coords.iter().all(|v| v.is_finite())));
+        errors.push(mpjpe_mm(&pose, t, params.supposed_depth_m));
+        for (got, want) in pose.bone_lengths_m().iter().zip(&lengths) {
+            worst_bone = worst_bone.max((got - want).abs() / want);
+        }
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    eprintln!(
+        "synthetic walk: MPJPE {mean:.1} mm, worst bone deviation {:.1} %",
+        worst_bone * 100.0
+    );
+    // Bounds from the measured run, 118 mm and 1.4 % (docs/pipeline.md): this
+    // walk in place faces the camera, so every leg swing crosses the image
+    // plane where a limb's two depth solutions meet, the hardest monocular case.
+    // Mean MPJPE under 150 mm, no bone more than 5 % off its recovered length.
+    assert!(mean < 150.0, "mean MPJPE {mean:.1} mm");
+    assert!(worst_bone < 0.05, "a bone deviates {:.1} % from its length", worst_bone * 100.0);
+}
+
+#[test]
+fn lifting_is_deterministic() {
+    let (_, inputs) = frames(200);
+    let run = || {
+        let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, Params::default()).unwrap();
+        inputs.iter().map(|f| lifter.lift(f).unwrap()).collect::<Vec<_>>()
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn the_batch_helper_equals_one_by_one() {
+    let (_, inputs) = frames(120);
+    let sequences = vec![inputs[..60].to_vec(), inputs[60..].to_vec(), inputs[30..90].to_vec()];
+    let params = Params::default();
+    let batch = lift_sequences(&camera(), &synthetic::LENGTHS_M, &params, &sequences).unwrap();
+    for (seq, out) in sequences.iter().zip(&batch) {
+        let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, params.clone()).unwrap();
+        let one: Vec<_> = seq.iter().map(|f| lifter.lift(f).unwrap()).collect();
+        assert_eq!(&one, out);
+    }
+}
+
+#[test]
+fn frames_with_too_few_joints_are_gaps_and_the_lifter_reinitializes() {
+    let (_, inputs) = frames(30);
+    let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, Params::default()).unwrap();
+    let first = lifter.lift(&inputs[0]).unwrap();
+    assert!(first.diagnostics.reinitialized && first.diagnostics.solved);
+    let warm = lifter.lift(&inputs[1]).unwrap();
+    assert!(!warm.diagnostics.reinitialized);
+    let mut sparse = inputs[2];
+    for j in &Joint::ALL[5..] {
+        sparse.joints[j.index()] = None;
+    }
+    let gap = lifter.lift(&sparse).unwrap();
+    assert!(gap.pose.is_none() && gap.diagnostics.gap && !gap.diagnostics.solved);
+    let after = lifter.lift(&inputs[3]).unwrap();
+    assert!(after.pose.is_some() && after.diagnostics.reinitialized);
+    // Missing joints within a usable frame are lifted from what is there.
+    let mut partial = inputs[4];
+    partial.joints[Joint::LeftWrist.index()] = None;
+    let out = lifter.lift(&partial).unwrap();
+    let p = out.pose.unwrap();
+    assert!(p.positions_m.iter().all(|q| q.coords.iter().all(|v| v.is_finite())));
+}
+
+#[test]
+fn interval_sampling_repeats_the_last_solved_pose() {
+    let (_, inputs) = frames(9);
+    let params = Params { interval: 4, ..Params::default() };
+    let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, params).unwrap();
+    let out: Vec<_> = inputs.iter().map(|f| lifter.lift(f).unwrap()).collect();
+    let solved: Vec<bool> = out.iter().map(|f| f.diagnostics.solved).collect();
+    assert_eq!(solved, [true, false, false, false, true, false, false, false, true]);
+    assert_eq!(out[1].pose, out[0].pose);
+    assert_ne!(out[4].pose, out[0].pose);
+}
+
+#[test]
+fn every_stage_can_be_switched_off() {
+    // With every soft term and correction off the lifter still runs (the first
+    // point of the paper's ablation, Figure 16), and the result differs.
+    let (truth, inputs) = frames(300);
+    let mut bare = Params::default();
+    bare.terms.orientation = 0.0;
+    bare.terms.shoulder_hip = 0.0;
+    bare.terms.leg_suppression = 0.0;
+    bare.terms.arm_suppression = 0.0;
+    bare.corrections = pipeline::CorrectionSwitches { legs: false, neck: false, arms: false };
+    let run = |p: &Params| {
+        let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, p.clone()).unwrap();
+        let e: f64 = inputs
+            .iter()
+            .zip(&truth)
+            .map(|(f, t)| mpjpe_mm(&lifter.lift(f).unwrap().pose.unwrap(), t, p.supposed_depth_m))
+            .sum();
+        e / inputs.len() as f64
+    };
+    let (full, none) = (run(&Params::default()), run(&bare));
+    assert!(full.is_finite() && none.is_finite() && full != none, "{full} vs {none}");
+}
+
+#[test]
+fn parameters_round_trip_through_ron_and_are_checked() {
+    let mut p = Params { supposed_depth_m: 4.0, ..Params::default() };
+    p.terms.bone_length = 3.5;
+    p.corrections.arms = false;
+    let text = p.to_ron().unwrap();
+    assert_eq!(Params::from_ron(&text).unwrap(), p);
+    // Missing fields take their defaults.
+    let partial = Params::from_ron("(interval: 4)").unwrap();
+    assert_eq!(partial, Params { interval: 4, ..Params::default() });
+    assert!(
+        Params::from_ron("(supposed_depth_m: -1.0)")
+            .unwrap_err()
+            .to_string()
+            .contains("supposed_depth_m")
+    );
+    assert!(Params::from_ron("(no_such_field: 1)").is_err());
+    assert!(Lifter::new(camera(), [0.0; 14], Params::default()).is_err());
+}
+
+#[test]
+fn proportions_are_recovered_from_the_2d_alone() {
+    // Eqs. 1-4 on the synthetic walk seen from two views.
+    let cam = camera();
+    let truth = synthetic::motion(500, 5.0);
+    let front: Vec<Pose2> = truth.iter().map(|t| project(&cam, t)).collect();
+    let shifted: Vec<Pose2> =
+        synthetic::motion(500, 6.0).iter().map(|t| project(&cam, t)).collect();
+    let s = recover_proportions(&[vec![front, shifted]], &Params::default()).unwrap();
+    let true_s = skeleton::proportions(&synthetic::LENGTHS_M).unwrap();
+    let err: f64 = s.iter().zip(&true_s).map(|(a, b)| (a - b).abs()).sum::<f64>() / 14.0;
+    eprintln!("proportion error {err:.3}");
+    assert!(err < 0.05, "mean proportion error {err:.3}");
+    assert!(recover_proportions(&[vec![vec![Pose2::default()]]], &Params::default()).is_err());
+}

@@ -1,0 +1,34 @@
+//! Integration tests of pipeline: the synthetic end-to-end run, determinism,
+//! streaming without allocation, parameters, gaps, and the batch helper.
+
+mod alloc;
+mod lifting;
+
+use camera::{Camera, Intrinsics};
+use skeleton::{Joint, Keypoint, Pose2, Pose3};
+
+/// A camera like Human3.6M's (1000 x 1000 px, about 47 degrees).
+pub(crate) fn camera() -> Camera {
+    Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap())
+}
+
+/// The projection of a 3D pose, every joint with confidence 1.
+pub(crate) fn project(camera: &Camera, pose: &Pose3) -> Pose2 {
+    let mut p = Pose2::default();
+    for j in Joint::ALL {
+        p.joints[j.index()] = camera.project(&pose.get(j)).and_then(|px| Keypoint::new(px, 1.0));
+    }
+    p
+}
+
+/// Eq. 37 MPJPE in millimetres (root-aligned, scaled by true over supposed depth).
+pub(crate) fn mpjpe_mm(estimate: &Pose3, truth: &Pose3, supposed_depth: f64) -> f64 {
+    let scale = truth.get(Joint::Waist).z / supposed_depth;
+    let (e0, t0) = (estimate.get(Joint::Waist), truth.get(Joint::Waist));
+    Joint::ALL[1..]
+        .iter()
+        .map(|&j| ((estimate.get(j) - e0) * scale - (truth.get(j) - t0)).norm())
+        .sum::<f64>()
+        / 14.0
+        * 1000.0
+}
