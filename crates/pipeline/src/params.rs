@@ -77,19 +77,20 @@ pub struct Terms {
     pub reprojection: f64,
     /// `E_L`, Eq. 23. Default: 10 (bones ten times stiffer than reprojection).
     pub bone_length: f64,
-    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 1e-3.
+    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 1e-2.
     pub orientation: f64,
-    /// `E_A`, Eq. 27. Default: 1e-3.
+    /// `E_A`, Eq. 27. Default: 1e-2.
     pub shoulder_hip: f64,
-    /// `E_Rleg`, Eqs. 17-18. Default: 1e-3.
+    /// `E_Rleg`, Eqs. 17-18. Default: 1e-2.
     pub leg_suppression: f64,
-    /// `E_arm`, Eq. 20. Default: 1e-3.
+    /// `E_arm`, Eq. 20. Default: 1e-2.
     pub arm_suppression: f64,
     /// `beta` of the `S2` loss in the depth-order terms (`E_O1`, `E_O2`,
     /// `E_arm`), per metre of `r * depth difference`. The paper's `beta = 10` with
-    /// `x` in millimetres, i.e. `1e4` per metre: a sharp hinge that stops pushing
-    /// once the order is right, where `beta = 10` per metre would push every
-    /// correct pose further (docs/pipeline.md has the measurement). Default: 1e4.
+    /// `x` in metres, a gentle slope that keeps pushing the depth order the
+    /// orientation asks for. A sharp hinge (`1e4`, the paper's value in
+    /// millimetres) was 15 mm worse on every training subject over whole
+    /// sequences (docs/pipeline.md). Default: 10.
     pub depth_order_beta_per_m: f64,
     /// A prior holding the Waist at `d_s` (the paper has none; without it the
     /// body slides along the rays, paper notes, point 1). Default: 1.
@@ -135,11 +136,11 @@ impl Default for Terms {
         Self {
             reprojection: 1.0,
             bone_length: 10.0,
-            orientation: 1e-3,
-            shoulder_hip: 1e-3,
-            leg_suppression: 1e-3,
-            arm_suppression: 1e-3,
-            depth_order_beta_per_m: 1e4,
+            orientation: 1e-2,
+            shoulder_hip: 1e-2,
+            leg_suppression: 1e-2,
+            arm_suppression: 1e-2,
+            depth_order_beta_per_m: 10.0,
             waist_depth: 1.0,
         }
     }
