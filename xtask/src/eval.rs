@@ -1,9 +1,10 @@
 //! `cargo xtask eval`: the pipeline on Human3.6M, Eq. 37 MPJPE per action.
 //!
 //! A first cut of issue 6: ground-truth 2D (the 3D projected through the real
-//! camera, with or without distortion), every camera, the paper's protocol for
-//! Eq. 37 (frames whose root depth stays within `T` of the first frame) and all
-//! frames.
+//! camera, with or without distortion), seeded pixel noise, or the real Stacked
+//! Hourglass detections (undistorted, then lifted through the pinhole camera);
+//! every camera; the paper's protocol for Eq. 37 (frames whose root depth stays
+//! within `T` of the first frame) and all frames; PA-MPJPE; per-joint errors.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -14,14 +15,28 @@ use nalgebra::Point3;
 use pipeline::{Lifter, Params};
 use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2};
 
+/// The 2D input of the evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Input {
+    /// The 3D projected through the real camera, with its distortion.
+    Gt,
+    /// The 3D projected without distortion.
+    GtPinhole,
+    /// The real Stacked Hourglass detections, undistorted before lifting.
+    Sh,
+    /// `Gt` plus seeded Gaussian noise of this standard deviation, pixels.
+    Noise(f64),
+}
+
 struct Options {
     data: PathBuf,
     subjects: Option<Vec<String>>,
     actions: Vec<String>,
-    pinhole: bool,
+    input: Input,
     quick: bool,
     gt_lengths: bool,
     gt_init: bool,
+    print_lengths: bool,
     params: Params,
 }
 
@@ -33,10 +48,11 @@ fn parse(args: &[String]) -> Result<Options, String> {
         data: PathBuf::new(),
         subjects: None,
         actions: PAPER_ACTIONS.iter().map(|s| s.to_string()).collect(),
-        pinhole: false,
+        input: Input::Gt,
         quick: false,
         gt_lengths: false,
         gt_init: false,
+        print_lengths: false,
         params: Params::default(),
     };
     let mut it = args.iter();
@@ -47,11 +63,23 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--subjects" => o.subjects = Some(value()?.split(',').map(str::to_string).collect()),
             "--actions" => o.actions = value()?.split(',').map(str::to_string).collect(),
             "--input" => match value()?.as_str() {
-                "gt" => o.pinhole = false,
-                "gt-pinhole" => o.pinhole = true,
+                "gt" => o.input = Input::Gt,
+                "gt-pinhole" => o.input = Input::GtPinhole,
+                "sh" => o.input = Input::Sh,
+                v if v.starts_with("noise:") => {
+                    let sigma: f64 = v[6..]
+                        .parse()
+                        .map_err(|_| format!("--input {v}: SIGMA must be a number of pixels"))?;
+                    if !(sigma.is_finite() && sigma >= 0.0) {
+                        return Err(format!(
+                            "--input {v}: SIGMA must be a non-negative number of pixels"
+                        ));
+                    }
+                    o.input = Input::Noise(sigma);
+                }
                 other => {
                     return Err(format!(
-                        "--input {other}: this first cut supports gt and gt-pinhole"
+                        "--input {other}: expected gt, gt-pinhole, sh or noise:SIGMA"
                     ));
                 }
             },
@@ -63,6 +91,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--quick" => o.quick = true,
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
+            "--print-lengths" => o.print_lengths = true,
             other => return Err(format!("unknown option {other}")),
         }
     }
@@ -91,11 +120,73 @@ fn project_frame(
     p
 }
 
+/// The lifting camera and the 2D frames of one sequence and camera for the
+/// chosen input; `None` when the input is missing (a detection file not listed).
+fn inputs_2d(
+    data: &Dataset,
+    input: Input,
+    entry: &eval::h36m::SequenceEntry,
+    seq: &eval::h36m::Sequence,
+    frames: usize,
+    cam: &eval::h36m::SubjectCamera,
+    head: HeadPoint,
+) -> Result<Option<(camera::Camera, Vec<Pose2>)>, String> {
+    let project_all = |camera: &camera::Camera| -> Vec<Pose2> {
+        seq.frames_mm[..frames].iter().map(|f| project_frame(f, cam, camera, head)).collect()
+    };
+    Ok(Some(match input {
+        Input::Gt => (cam.camera, project_all(&cam.camera)),
+        Input::GtPinhole => {
+            let pinhole = cam.camera.without_distortion();
+            (pinhole, project_all(&pinhole))
+        }
+        Input::Noise(sigma) => {
+            // Seeded per sequence and camera, so a run is reproducible.
+            let seed =
+                entry.file.bytes().chain(cam.id.bytes()).fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                    (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+                });
+            let mut rng = graphopt::testing::Rng::new(seed);
+            let mut frames2d = project_all(&cam.camera);
+            for f in &mut frames2d {
+                for k in f.joints.iter_mut().flatten() {
+                    let px = k.pixel()
+                        + nalgebra::Vector2::new(sigma * rng.normal(), sigma * rng.normal());
+                    *k = Keypoint::new(px, 1.0).unwrap_or(*k);
+                }
+            }
+            (cam.camera, frames2d)
+        }
+        Input::Sh => {
+            let Some(det) = data.detection_entry(entry, &cam.id) else { return Ok(None) };
+            let det = data.load_detections(det).map_err(|e| e.to_string())?;
+            let pinhole = cam.camera.without_distortion();
+            let mut out = Vec::with_capacity(frames);
+            for row in det.frames_px.iter().take(frames) {
+                let raw: Vec<skeleton::RawKeypoint> = row
+                    .iter()
+                    .map(|p| match cam.camera.undistort_pixel(p) {
+                        Ok(u) => skeleton::RawKeypoint { x: u.x, y: u.y, confidence: 1.0 },
+                        Err(_) => skeleton::RawKeypoint { x: 0.0, y: 0.0, confidence: 0.0 },
+                    })
+                    .collect();
+                out.push(
+                    Layout::StackedHourglass16
+                        .to_pose2(&raw, head)
+                        .map_err(|e| format!("{}: {e}", det.entry.file))?,
+                );
+            }
+            (pinhole, out)
+        }
+    }))
+}
+
 pub(crate) fn run(args: &[String]) -> Result<(), String> {
     let o = parse(args)?;
     let data = Dataset::open(&o.data).map_err(|e| e.to_string())?;
     let subjects = o.subjects.clone().unwrap_or_else(|| data.subjects());
-    let head = HeadPoint::Face;
+    // The detector's Head is the head top; compare it with the mocap head top.
+    let head = if o.input == Input::Sh { HeadPoint::Top } else { HeadPoint::Face };
     let mut per_action: BTreeMap<String, (f64, usize, f64, usize, f64)> = BTreeMap::new();
     let start = std::time::Instant::now();
     let mut lifted_frames = 0usize;
@@ -114,13 +205,9 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
             let frames = if o.quick { seq.frames_mm.len().min(200) } else { seq.frames_mm.len() };
             let mut views = Vec::new();
             for cam in &cameras {
-                let camera = if o.pinhole { cam.camera.without_distortion() } else { cam.camera };
-                views.push(
-                    seq.frames_mm[..frames]
-                        .iter()
-                        .map(|f| project_frame(f, cam, &camera, head))
-                        .collect::<Vec<_>>(),
-                );
+                if let Some((_, v)) = inputs_2d(&data, o.input, entry, &seq, frames, cam, head)? {
+                    views.push(v);
+                }
             }
             actions_2d.push(views);
         }
@@ -132,7 +219,11 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
             let seq = data.load_sequence(entry).map_err(|e| e.to_string())?;
             let frames = if o.quick { seq.frames_mm.len().min(200) } else { seq.frames_mm.len() };
             for cam in &cameras {
-                let camera = if o.pinhole { cam.camera.without_distortion() } else { cam.camera };
+                let Some((camera, inputs)) =
+                    inputs_2d(&data, o.input, entry, &seq, frames, cam, head)?
+                else {
+                    continue;
+                };
                 // Truth in the camera frame, metres, in the model's 15 joints.
                 let truth: Vec<[Point3<f64>; 15]> = seq.frames_mm[..frames]
                     .iter()
@@ -145,17 +236,6 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                         model.map(|p| Point3::from(p.coords / 1000.0))
                     })
                     .collect();
-                let inputs: Vec<Pose2> = truth
-                    .iter()
-                    .map(|t| {
-                        let mut p = Pose2::default();
-                        for j in Joint::ALL {
-                            p.joints[j.index()] =
-                                camera.project(&t[j.index()]).and_then(|px| Keypoint::new(px, 1.0));
-                        }
-                        p
-                    })
-                    .collect();
                 // The spine at the supposed depth from this view's frames (Eq. 5).
                 let spine = pipeline::spine_length_at_depth(
                     &inputs,
@@ -164,7 +244,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                     o.params.spine_quantile,
                 )
                 .map_err(|e| e.to_string())?;
-                if std::env::var_os("G2OPOSE_PRINT_LENGTHS").is_some() {
+                if o.print_lengths {
                     let scale = o.params.supposed_depth_m / truth[0][0].z;
                     let gt = skeleton::bone_lengths(&truth[0]).map(|l| l * scale);
                     let est = pipeline::bone_lengths(&props, spine);
@@ -203,29 +283,6 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                     .map_err(|e| e.to_string())?;
                 lift_seconds += t.elapsed().as_secs_f64();
                 lifted_frames += out.len();
-                if std::env::var_os("G2OPOSE_DEBUG").is_some() && cam.id == cameras[0].id {
-                    for k in [0usize, 1, 50, 150] {
-                        if let (Some(f), Some(t)) = (out.get(k), truth.get(k)) {
-                            let scale = t[0].z / o.params.supposed_depth_m;
-                            let p = f.pose.unwrap();
-                            let rel = |j: Joint| {
-                                (p.positions_m[j.index()] - p.positions_m[0]) * scale * 1000.0
-                            };
-                            let trel = |j: Joint| (t[j.index()] - t[0]) * 1000.0;
-                            eprintln!(
-                                "{} frame {k}: waist z {:.2}; LKnee {:.0?} truth {:.0?}; LAnkle {:.0?} truth {:.0?}; legs cost {:.2e} it {}",
-                                entry.action,
-                                p.positions_m[0].z,
-                                rel(Joint::LeftKnee).as_slice(),
-                                trel(Joint::LeftKnee).as_slice(),
-                                rel(Joint::LeftAnkle).as_slice(),
-                                trel(Joint::LeftAnkle).as_slice(),
-                                f.diagnostics.legs.cost,
-                                f.diagnostics.legs.iterations
-                            );
-                        }
-                    }
-                }
                 let acc = per_action.entry(entry.action.clone()).or_default();
                 for (f, t) in out.iter().zip(&truth) {
                     let Some(pose) = f.pose else { continue };

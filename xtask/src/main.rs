@@ -45,8 +45,11 @@ const USAGE: &str = "usage: cargo xtask <task>
 tasks:
   ci       fmt check, clippy -D warnings, all tests, docs -D warnings, layering check
   layers   check the crate dependency layering of ARCHITECTURE.md
-  eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole] [--params P.ron] [--quick]
-           lift Human3.6M with ground-truth 2D and print Eq. 37 MPJPE per action";
+  eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole|sh|noise:SIGMA]
+           [--params P.ron] [--quick] [--gt-lengths] [--gt-init] [--print-lengths]
+           lift Human3.6M and print Eq. 37 MPJPE per action and joint;
+           --gt-lengths and --gt-init use the true bone lengths or first pose
+           (diagnostics), --print-lengths prints recovered / true bone lengths";
 
 /// The workspace root (the parent of this crate's manifest directory).
 pub(crate) fn project_root() -> PathBuf {

@@ -32,6 +32,10 @@ pub struct Params {
     /// values of Eq. 5 (the paper averages them; a foreshortened spine makes the
     /// mean short, docs/pipeline.md). `None`: the paper's mean. Default: 0.9.
     pub spine_quantile: Option<f64>,
+    /// With `proportion_ratio_of_maxima`, the per-view statistic of the 2D bone
+    /// lengths: this quantile over frames (1 is Eq. 1's maximum, which detector
+    /// noise inflates; docs/pipeline.md). Default: 0.8.
+    pub proportion_quantile: f64,
     /// Per action, take each bone's proportion from the view where it is largest
     /// (least foreshortened) instead of averaging the views as Eq. 2 does.
     /// Measured on S1, S5 and S6 with ground-truth 2D (docs/pipeline.md).
@@ -118,6 +122,7 @@ impl Default for Params {
             proportion_outlier: 0.5,
             proportion_ratio_of_maxima: true,
             symmetric_proportions: true,
+            proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
             terms: Terms::default(),
@@ -166,6 +171,9 @@ impl Params {
         }
         if !(self.depth_threshold_m.is_finite() && self.depth_threshold_m > 0.0) {
             return bad("depth_threshold_m", "must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.proportion_quantile) {
+            return bad("proportion_quantile", "must be between 0 and 1");
         }
         if let Some(q) = self.spine_quantile
             && !(0.0..=1.0).contains(&q)

@@ -32,7 +32,11 @@ pub fn recover_proportions(
         let mut sum = [0.0f64; NUM_BONES];
         let mut count = [0usize; NUM_BONES];
         for frames in views {
-            if let Some(s) = view_proportions(frames, params.proportion_ratio_of_maxima) {
+            if let Some(s) = view_proportions(
+                frames,
+                params.proportion_ratio_of_maxima,
+                params.proportion_quantile,
+            ) {
                 for i in 0..NUM_BONES {
                     if let Some(v) = s[i] {
                         if params.proportion_view_max {
@@ -86,14 +90,21 @@ pub fn recover_proportions(
 }
 
 /// One view's proportions; `None` if the spine is never seen.
-fn view_proportions(frames: &[Pose2], ratio_of_maxima: bool) -> Option<[Option<f64>; NUM_BONES]> {
-    let mut max_len = [0.0f64; NUM_BONES];
+///
+/// With `ratio_of_maxima`, bone `i`'s value is `q_f l_i / q_f l_0`, `q` the
+/// `quantile` of the per-frame 2D lengths (1: the maximum of Eq. 1).
+fn view_proportions(
+    frames: &[Pose2],
+    ratio_of_maxima: bool,
+    quantile: f64,
+) -> Option<[Option<f64>; NUM_BONES]> {
+    let mut lengths: [Vec<f64>; NUM_BONES] = std::array::from_fn(|_| Vec::new());
     let mut max_ratio = [None::<f64>; NUM_BONES];
     for f in frames {
         let l = f.bone_lengths_px();
         for i in 0..NUM_BONES {
             if let Some(v) = l[i] {
-                max_len[i] = max_len[i].max(v);
+                lengths[i].push(v);
             }
         }
         if let Some(spine) = l[0].filter(|&s| s > 1e-9) {
@@ -105,16 +116,17 @@ fn view_proportions(frames: &[Pose2], ratio_of_maxima: bool) -> Option<[Option<f
             }
         }
     }
-    if max_len[0] <= 1e-9 {
-        return None;
-    }
+    let q = |v: &mut Vec<f64>| -> Option<f64> {
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        Some(v[((v.len() - 1) as f64 * quantile).round() as usize])
+    };
+    let spine = q(&mut lengths[0]).filter(|&s| s > 1e-9)?;
     let mut out = [None; NUM_BONES];
     for i in 0..NUM_BONES {
-        out[i] = if ratio_of_maxima {
-            (max_len[i] > 0.0).then(|| max_len[i] / max_len[0])
-        } else {
-            max_ratio[i]
-        };
+        out[i] = if ratio_of_maxima { q(&mut lengths[i]).map(|l| l / spine) } else { max_ratio[i] };
     }
     Some(out)
 }

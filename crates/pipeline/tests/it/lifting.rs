@@ -43,11 +43,11 @@ fn a_synthetic_walk_is_recovered() {
         "synthetic walk: MPJPE {mean:.1} mm, worst bone deviation {:.1} %",
         worst_bone * 100.0
     );
-    // Bounds from the measured run, 108 mm and 0.4 % (docs/pipeline.md): this
+    // Bounds from the measured run, 87 mm and 2.4 % (docs/pipeline.md): this
     // walk in place faces the camera, so every leg swing crosses the image
     // plane where a limb's two depth solutions meet, the hardest monocular case.
-    // Mean MPJPE under 130 mm, no bone more than 5 % off its recovered length.
-    assert!(mean < 130.0, "mean MPJPE {mean:.1} mm");
+    // Mean MPJPE under 110 mm, no bone more than 5 % off its recovered length.
+    assert!(mean < 110.0, "mean MPJPE {mean:.1} mm");
     assert!(worst_bone < 0.05, "a bone deviates {:.1} % from its length", worst_bone * 100.0);
 }
 
@@ -166,6 +166,7 @@ fn proportions_are_recovered_from_the_2d_alone() {
     let true_s = skeleton::proportions(&synthetic::LENGTHS_M).unwrap();
     let err: f64 = s.iter().zip(&true_s).map(|(a, b)| (a - b).abs()).sum::<f64>() / 14.0;
     eprintln!("proportion error {err:.3}");
-    assert!(err < 0.05, "mean proportion error {err:.3}");
+    // Measured 0.010 (the paper reports 0.012 with ground-truth 2D, Table 3).
+    assert!(err < 0.02, "mean proportion error {err:.3}");
     assert!(recover_proportions(&[vec![vec![Pose2::default()]]], &Params::default()).is_err());
 }
