@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use eval::h36m::Dataset;
-use eval::metrics::{mpjpe_eq37, pa_mpjpe};
+use eval::metrics::{bone_length_error, mpjpe_eq37, pa_mpjpe, proportion_error, true_orientation};
 use nalgebra::Point3;
 use pipeline::{Lifter, Params};
 use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2};
@@ -192,6 +192,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
     let mut lifted_frames = 0usize;
     let mut per_joint = [0.0f64; 15];
     let mut per_joint_n = 0usize;
+    // Eq. 30 per subject, Eq. 31 per subject, Eqs. 32-35 per action (correct, scored).
+    let mut proportion_errors: Vec<(String, f64)> = Vec::new();
+    let mut length_errors: Vec<(String, f64)> = Vec::new();
+    let mut orientation: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     let mut lift_seconds = 0.0;
     for subject in &subjects {
         let cameras = data.cameras(subject).map_err(|e| e.to_string())?;
@@ -213,6 +217,8 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
         }
         let props =
             pipeline::recover_proportions(&actions_2d, &o.params).map_err(|e| e.to_string())?;
+        let mut true_props = None;
+        let mut length_error = (0.0, 0usize);
         for entry in
             data.sequences.iter().filter(|s| &s.subject == subject && o.actions.contains(&s.action))
         {
@@ -236,6 +242,32 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                         model.map(|p| Point3::from(p.coords / 1000.0))
                     })
                     .collect();
+                if true_props.is_none() {
+                    let gt = skeleton::bone_lengths(&truth[0]);
+                    true_props = skeleton::proportions(&gt).ok();
+                }
+                // Eq. 31: lengths from the first 10 frames of each view of
+                // Directions and Discussion, against the truth in millimetres.
+                if (entry.action == "Directions" || entry.action == "Discussion")
+                    && inputs.len() >= 10
+                {
+                    if let Ok(spine10) = pipeline::spine_length_at_depth(
+                        &inputs[..10],
+                        &camera,
+                        o.params.supposed_depth_m,
+                        None,
+                    ) {
+                        let est: Vec<f64> = pipeline::bone_lengths(&props, spine10)
+                            .iter()
+                            .map(|l| l * 1000.0)
+                            .collect();
+                        let gt: Vec<f64> =
+                            skeleton::bone_lengths(&truth[0]).iter().map(|l| l * 1000.0).collect();
+                        length_error.0 +=
+                            bone_length_error(&est, &gt, o.params.supposed_depth_m, truth[0][0].z);
+                        length_error.1 += 1;
+                    }
+                }
                 // The spine at the supposed depth from this view's frames (Eq. 5).
                 let spine = pipeline::spine_length_at_depth(
                     &inputs,
@@ -283,6 +315,14 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                     .map_err(|e| e.to_string())?;
                 lift_seconds += t.elapsed().as_secs_f64();
                 lifted_frames += out.len();
+                let o_acc = orientation.entry(entry.action.clone()).or_default();
+                for (f, t) in out.iter().zip(&truth) {
+                    let (fx, scored) = true_orientation(t);
+                    if scored && f.diagnostics.solved {
+                        o_acc.1 += 1;
+                        o_acc.0 += usize::from(fx * f.diagnostics.orientation > 0.0);
+                    }
+                }
                 let acc = per_action.entry(entry.action.clone()).or_default();
                 for (f, t) in out.iter().zip(&truth) {
                     let Some(pose) = f.pose else { continue };
@@ -305,32 +345,50 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                 }
             }
         }
+        if let Some(t) = true_props {
+            proportion_errors.push((subject.clone(), proportion_error(&props, &t)));
+        }
+        if length_error.1 > 0 {
+            length_errors.push((subject.clone(), length_error.0 / length_error.1 as f64));
+        }
     }
     println!(
-        "| action | MPJPE Eq. 37, kept frames (mm) | kept / all frames | MPJPE all frames | PA-MPJPE |"
+        "| action | MPJPE Eq. 37, kept frames (mm) | kept / all frames | MPJPE all frames | PA-MPJPE | orientation accuracy (Eq. 34) |"
     );
-    println!("|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     let (mut s, mut n, mut sa, mut na, mut pa) = (0.0, 0, 0.0, 0, 0.0);
     for (action, (e, k, ea, ka, p)) in &per_action {
+        let (oc, on) = orientation.get(action).copied().unwrap_or((0, 0));
         println!(
-            "| {action} | {:.1} | {k} / {ka} | {:.1} | {:.1} |",
+            "| {action} | {:.1} | {k} / {ka} | {:.1} | {:.1} | {:.3} |",
             e / (*k).max(1) as f64,
             ea / (*ka).max(1) as f64,
-            p / (*ka).max(1) as f64
+            p / (*ka).max(1) as f64,
+            oc as f64 / on.max(1) as f64
         );
         (s, n, sa, na, pa) = (s + e, n + k, sa + ea, na + ka, pa + p);
     }
+    let (oc, on) = orientation.values().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
     println!(
-        "| average (frame-weighted) | {:.1} | {n} / {na} | {:.1} | {:.1} |",
+        "| average (frame-weighted) | {:.1} | {n} / {na} | {:.1} | {:.1} | {:.3} |",
         s / n.max(1) as f64,
         sa / na.max(1) as f64,
-        pa / na.max(1) as f64
+        pa / na.max(1) as f64,
+        oc as f64 / on.max(1) as f64
     );
     let joints: Vec<String> = Joint::ALL[1..]
         .iter()
         .map(|j| format!("{} {:.0}", j.name(), per_joint[j.index()] / per_joint_n.max(1) as f64))
         .collect();
     println!("per joint (mm, kept frames): {}", joints.join(", "));
+    let list = |v: &[(String, f64)], digits: usize| {
+        v.iter().map(|(s, e)| format!("{s} {e:.digits$}")).collect::<Vec<_>>().join(", ")
+    };
+    println!("bone proportion error (Eq. 30, spine = 1): {}", list(&proportion_errors, 3));
+    println!(
+        "bone length error (Eq. 31, first 10 frames of each view of Directions and Discussion, mm): {}",
+        list(&length_errors, 1)
+    );
     println!(
         "lifted {lifted_frames} frames in {lift_seconds:.2} s of lifting ({:.0} frames/s, one thread); {:.1} s in all",
         lifted_frames as f64 / lift_seconds.max(1e-9),

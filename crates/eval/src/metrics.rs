@@ -61,3 +61,44 @@ pub fn pa_mpjpe(estimate: &[Point3<f64>], truth: &[Point3<f64>]) -> f64 {
         .sum();
     sum / n
 }
+
+/// Bone proportion error of Eq. 30: the mean absolute difference of the 14
+/// proportions (spine = 1) from the ground truth's.
+///
+/// # Panics
+///
+/// If the slices differ in length or are empty.
+pub fn proportion_error(estimate: &[f64], truth: &[f64]) -> f64 {
+    assert!(estimate.len() == truth.len() && !truth.is_empty(), "proportions must match");
+    estimate.iter().zip(truth).map(|(a, b)| (a - b).abs()).sum::<f64>() / truth.len() as f64
+}
+
+/// Bone length error of Eq. 31: `(1/n) sum |(d_gt / d_s) L_i - L^gt_i|`, the
+/// lengths recovered at the supposed depth `d_s` rescaled to the true root depth
+/// `d_gt`. In the unit of `truth`.
+///
+/// # Panics
+///
+/// If the slices differ in length or are empty.
+pub fn bone_length_error(estimate: &[f64], truth: &[f64], d_s: f64, d_gt: f64) -> f64 {
+    assert!(estimate.len() == truth.len() && !truth.is_empty(), "lengths must match");
+    let scale = d_gt / d_s;
+    estimate.iter().zip(truth).map(|(l, g)| (l * scale - g).abs()).sum::<f64>() / truth.len() as f64
+}
+
+/// The ground-truth body orientation of Eqs. 32-33, `F = down x left` with down
+/// `(0, 1, 0)` in the camera frame and `left = P3 - P6 + P9 - P12` (shoulders
+/// and hips), and whether it is scored: Eq. 34 counts a frame only when `F` is
+/// more than 5 degrees from the camera's Z axis.
+///
+/// Returns `(F.x, scored)`; with joints in the model's order (`skeleton::Joint`).
+pub fn true_orientation(joints: &[Point3<f64>; 15]) -> (f64, bool) {
+    let left = (joints[3] - joints[6]) + (joints[9] - joints[12]);
+    let f = Vector3::new(0.0, 1.0, 0.0).cross(&left);
+    let n = f.norm();
+    if n < 1e-12 {
+        return (0.0, false);
+    }
+    let cos_z = (f.z / n).abs();
+    (f.x, cos_z < 5f64.to_radians().cos())
+}

@@ -2,6 +2,7 @@
 
 mod h36m;
 mod loader;
+mod metrics;
 
 use std::path::PathBuf;
 
