@@ -250,23 +250,22 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                 // Directions and Discussion, against the truth in millimetres.
                 if (entry.action == "Directions" || entry.action == "Discussion")
                     && inputs.len() >= 10
-                {
-                    if let Ok(spine10) = pipeline::spine_length_at_depth(
+                    && let Ok(spine10) = pipeline::spine_length_at_depth(
                         &inputs[..10],
                         &camera,
                         o.params.supposed_depth_m,
                         None,
-                    ) {
-                        let est: Vec<f64> = pipeline::bone_lengths(&props, spine10)
-                            .iter()
-                            .map(|l| l * 1000.0)
-                            .collect();
-                        let gt: Vec<f64> =
-                            skeleton::bone_lengths(&truth[0]).iter().map(|l| l * 1000.0).collect();
-                        length_error.0 +=
-                            bone_length_error(&est, &gt, o.params.supposed_depth_m, truth[0][0].z);
-                        length_error.1 += 1;
-                    }
+                    )
+                {
+                    let est: Vec<f64> = pipeline::bone_lengths(&props, spine10)
+                        .iter()
+                        .map(|l| l * 1000.0)
+                        .collect();
+                    let gt: Vec<f64> =
+                        skeleton::bone_lengths(&truth[0]).iter().map(|l| l * 1000.0).collect();
+                    length_error.0 +=
+                        bone_length_error(&est, &gt, o.params.supposed_depth_m, truth[0][0].z);
+                    length_error.1 += 1;
                 }
                 // The spine at the supposed depth from this view's frames (Eq. 5).
                 let spine = pipeline::spine_length_at_depth(
