@@ -9,11 +9,16 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use constraints::Correction as pipeline_correction;
 use eval::h36m::Dataset;
 use eval::metrics::{bone_length_error, mpjpe_eq37, pa_mpjpe, proportion_error, true_orientation};
 use nalgebra::Point3;
 use pipeline::{Lifter, Params};
 use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2};
+
+/// Per action: (MPJPE sum, kept frames, MPJPE sum over all frames, all frames,
+/// PA-MPJPE sum), millimetres.
+type ActionSums = (f64, usize, f64, usize, f64);
 
 /// The 2D input of the evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +42,7 @@ struct Options {
     gt_lengths: bool,
     gt_init: bool,
     print_lengths: bool,
+    report: Option<PathBuf>,
     params: Params,
 }
 
@@ -53,6 +59,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         gt_lengths: false,
         gt_init: false,
         print_lengths: false,
+        report: None,
         params: Params::default(),
     };
     let mut it = args.iter();
@@ -92,6 +99,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
             "--print-lengths" => o.print_lengths = true,
+            "--report" => o.report = Some(PathBuf::from(value()?)),
             other => return Err(format!("unknown option {other}")),
         }
     }
@@ -187,7 +195,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
     let subjects = o.subjects.clone().unwrap_or_else(|| data.subjects());
     // The detector's Head is the head top; compare it with the mocap head top.
     let head = if o.input == Input::Sh { HeadPoint::Top } else { HeadPoint::Face };
-    let mut per_action: BTreeMap<String, (f64, usize, f64, usize, f64)> = BTreeMap::new();
+    let mut per_action: BTreeMap<String, ActionSums> = BTreeMap::new();
     let start = std::time::Instant::now();
     let mut lifted_frames = 0usize;
     let mut per_joint = [0.0f64; 15];
@@ -196,6 +204,11 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
     let mut proportion_errors: Vec<(String, f64)> = Vec::new();
     let mut length_errors: Vec<(String, f64)> = Vec::new();
     let mut orientation: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    // Eq. 36 per correction (left leg, right leg, neck, left arm, right arm):
+    // (successes, corrections).
+    let mut corrections = [(0usize, 0usize); 5];
+    // Every lifting job, kept to time them again on all cores.
+    let mut jobs: Vec<(camera::Camera, [f64; 14], Vec<Pose2>)> = Vec::new();
     let mut lift_seconds = 0.0;
     for subject in &subjects {
         let cameras = data.cameras(subject).map_err(|e| e.to_string())?;
@@ -314,6 +327,29 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                     .map_err(|e| e.to_string())?;
                 lift_seconds += t.elapsed().as_secs_f64();
                 lifted_frames += out.len();
+                for (f, t) in out.iter().zip(&truth) {
+                    let Some(pose) = f.pose else { continue };
+                    let c = &f.diagnostics.corrections;
+                    let scale = t[0].z / o.params.supposed_depth_m;
+                    let root = pose.positions_m[0];
+                    let error = |j: Joint, p: &Point3<f64>| {
+                        ((p - root) * scale - (t[j.index()] - t[0])).norm()
+                    };
+                    for (k, corr) in [c.left_leg, c.right_leg, c.neck, c.left_arm, c.right_arm]
+                        .iter()
+                        .enumerate()
+                    {
+                        if let pipeline_correction::Corrected { previous, .. } = corr {
+                            let old: f64 =
+                                previous.iter().flatten().map(|(j, p)| error(*j, p)).sum();
+                            let new: f64 =
+                                c.moved[k].iter().flatten().map(|(j, p)| error(*j, p)).sum();
+                            corrections[k].1 += 1;
+                            corrections[k].0 += usize::from(new < old);
+                        }
+                    }
+                }
+                jobs.push((camera, *lifter.lengths(), inputs.clone()));
                 let o_acc = orientation.entry(entry.action.clone()).or_default();
                 for (f, t) in out.iter().zip(&truth) {
                     let (fx, scored) = true_orientation(t);
@@ -351,6 +387,22 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
             length_errors.push((subject.clone(), length_error.0 / length_error.1 as f64));
         }
     }
+    // The same jobs on all cores (rayon), lifting alone.
+    let t = std::time::Instant::now();
+    {
+        use rayon::prelude::*;
+        let params = &o.params;
+        let lifted: usize = jobs
+            .par_iter()
+            .map(|(camera, lengths, inputs)| {
+                Lifter::new(*camera, *lengths, params.clone())
+                    .map(|mut l| inputs.iter().filter(|f| l.lift(f).is_ok()).count())
+                    .unwrap_or(0)
+            })
+            .sum();
+        debug_assert_eq!(lifted, lifted_frames);
+    }
+    let all_threads_seconds = t.elapsed().as_secs_f64();
     println!(
         "| action | MPJPE Eq. 37, kept frames (mm) | kept / all frames | MPJPE all frames | PA-MPJPE | orientation accuracy (Eq. 34) |"
     );
@@ -393,5 +445,138 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
         lifted_frames as f64 / lift_seconds.max(1e-9),
         start.elapsed().as_secs_f64()
     );
+    let names = ["left_leg", "right_leg", "neck", "left_arm", "right_arm"];
+    let rates: Vec<f64> =
+        corrections.iter().map(|(ok, n)| *ok as f64 / (*n).max(1) as f64).collect();
+    let counts: Vec<String> =
+        names.iter().zip(&corrections).map(|(name, (ok, n))| format!("{name} {ok}/{n}")).collect();
+    println!("correction success (Eq. 36): {}", counts.join(", "));
+    println!(
+        "{:.0} frames/s on all cores ({} threads)",
+        lifted_frames as f64 / all_threads_seconds.max(1e-9),
+        rayon::current_num_threads()
+    );
+    if let Some(path) = &o.report {
+        let per = |f: &dyn Fn(&ActionSums) -> f64| -> serde_json::Value {
+            per_action
+                .iter()
+                .map(|(a, v)| (a.clone(), serde_json::json!(f(v))))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        let weighted = |num: f64, den: usize| num / den.max(1) as f64;
+        let (e_sum, k_sum, ea_sum, ka_sum, pa_sum) =
+            per_action.values().fold((0.0, 0, 0.0, 0, 0.0), |(a, b, c, d, e), v| {
+                (a + v.0, b + v.1, c + v.2, d + v.3, e + v.4)
+            });
+        let mean =
+            |v: &[(String, f64)]| v.iter().map(|(_, e)| e).sum::<f64>() / v.len().max(1) as f64;
+        let by_subject = |v: &[(String, f64)]| -> serde_json::Value {
+            v.iter()
+                .map(|(s, e)| (s.clone(), serde_json::json!(e)))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        let orientation_per: serde_json::Map<_, _> = orientation
+            .iter()
+            .map(|(a, (c, n))| (a.clone(), serde_json::json!(*c as f64 / (*n).max(1) as f64)))
+            .collect();
+        let (oc, on) = orientation.values().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
+        let mapping: serde_json::Map<_, _> = [Joint::Neck, Joint::Head, Joint::Waist]
+            .iter()
+            .map(|j| {
+                let layout =
+                    if o.input == Input::Sh { Layout::StackedHourglass16 } else { Layout::H36m17 };
+                (j.name().to_string(), serde_json::json!(layout.describe(*j, head)))
+            })
+            .collect();
+        let report = serde_json::json!({
+            "input": format!("{:?}", o.input),
+            "subjects": subjects,
+            "frames_total": lifted_frames,
+            "frames_evaluated": k_sum,
+            "mpjpe_mm": { "per_action": per(&|v| v.0 / v.1.max(1) as f64), "average": weighted(e_sum, k_sum) },
+            "mpjpe_all_frames_mm": { "per_action": per(&|v| v.2 / v.3.max(1) as f64), "average": weighted(ea_sum, ka_sum) },
+            "pa_mpjpe_mm": { "per_action": per(&|v| v.4 / v.3.max(1) as f64), "average": weighted(pa_sum, ka_sum) },
+            "proportion_error": { "per_subject": by_subject(&proportion_errors), "average": mean(&proportion_errors) },
+            "bone_length_error_mm": { "per_subject": by_subject(&length_errors), "average": mean(&length_errors) },
+            "orientation_accuracy": { "per_action": orientation_per, "average": oc as f64 / on.max(1) as f64 },
+            "correction_success": {
+                "left_leg": rates[0], "right_leg": rates[1], "neck": rates[2], "left_arm": rates[3], "right_arm": rates[4],
+                "average": rates.iter().sum::<f64>() / rates.len() as f64,
+                "corrections": names.iter().zip(&corrections).map(|(n, (_, c))| (n.to_string(), serde_json::json!(c))).collect::<serde_json::Map<_, _>>(),
+            },
+            "fps_single_thread": lifted_frames as f64 / lift_seconds.max(1e-9),
+            "fps_all_threads": lifted_frames as f64 / all_threads_seconds.max(1e-9),
+            "joint_mapping": mapping,
+            "params": o.params.to_ron().unwrap_or_default(),
+        });
+        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("report written to {}", path.display());
+    }
+    Ok(())
+}
+
+/// The keys an evaluation report must have (issue 6), as JSON pointers.
+const REPORT_KEYS: [&str; 15] = [
+    "/input",
+    "/subjects",
+    "/frames_total",
+    "/frames_evaluated",
+    "/mpjpe_mm/average",
+    "/mpjpe_all_frames_mm/average",
+    "/pa_mpjpe_mm/average",
+    "/proportion_error/average",
+    "/bone_length_error_mm/average",
+    "/orientation_accuracy/average",
+    "/correction_success/average",
+    "/correction_success/left_leg",
+    "/fps_single_thread",
+    "/fps_all_threads",
+    "/joint_mapping",
+];
+
+/// `cargo xtask check-report FILE`: fails if a key is missing or any number in
+/// the report is not finite.
+pub(crate) fn check_report(args: &[String]) -> Result<(), String> {
+    let path = args.first().ok_or("usage: cargo xtask check-report REPORT.json")?;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+    for key in REPORT_KEYS {
+        if v.pointer(key).is_none() {
+            return Err(format!("{path}: missing {key}"));
+        }
+    }
+    for key in
+        ["/mpjpe_mm/per_action", "/pa_mpjpe_mm/per_action", "/orientation_accuracy/per_action"]
+    {
+        if v.pointer(key).and_then(|x| x.as_object()).is_none_or(|o| o.is_empty()) {
+            return Err(format!("{path}: {key} is empty"));
+        }
+    }
+    fn numbers(v: &serde_json::Value, at: &str, out: &mut Vec<(String, f64)>) {
+        match v {
+            serde_json::Value::Number(n) => {
+                out.push((at.to_string(), n.as_f64().unwrap_or(f64::NAN)))
+            }
+            serde_json::Value::Null => out.push((at.to_string(), f64::NAN)),
+            serde_json::Value::Object(m) => {
+                m.iter().for_each(|(k, x)| numbers(x, &format!("{at}/{k}"), out))
+            }
+            serde_json::Value::Array(a) => {
+                a.iter().enumerate().for_each(|(i, x)| numbers(x, &format!("{at}/{i}"), out))
+            }
+            _ => {}
+        }
+    }
+    let mut all = Vec::new();
+    numbers(&v, "", &mut all);
+    if let Some((at, x)) = all.iter().find(|(_, x)| !x.is_finite()) {
+        return Err(format!("{path}: {at} is {x}, not a finite number"));
+    }
+    println!("{path}: every key present, {} numbers, all finite", all.len());
     Ok(())
 }

@@ -25,6 +25,7 @@ fn main() -> ExitCode {
         Some("ci") => ci(),
         Some("layers") => layers::check(&project_root()),
         Some("eval") => eval::run(&args[1..]),
+        Some("check-report") => eval::check_report(&args[1..]),
         Some("help" | "-h" | "--help") | None => {
             println!("{USAGE}");
             Ok(())
@@ -45,8 +46,11 @@ const USAGE: &str = "usage: cargo xtask <task>
 tasks:
   ci       fmt check, clippy -D warnings, all tests, docs -D warnings, layering check
   layers   check the crate dependency layering of ARCHITECTURE.md
+  check-report REPORT.json
+           fail if an eval report misses a key or holds a non-finite number
   eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole|sh|noise:SIGMA]
-           [--params P.ron] [--quick] [--gt-lengths] [--gt-init] [--print-lengths]
+           [--params P.ron] [--quick] [--report OUT.json]
+           [--gt-lengths] [--gt-init] [--print-lengths]
            lift Human3.6M and print Eq. 37 MPJPE per action and joint;
            --gt-lengths and --gt-init use the true bone lengths or first pose
            (diagnostics), --print-lengths prints recovered / true bone lengths";

@@ -32,7 +32,7 @@
 
 pub use crate::batch::lift_sequences;
 pub use crate::error::Error;
-pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, StageReport};
+pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, StageReport};
 pub use crate::params::{Corrections as CorrectionSwitches, Params, Terms};
 pub use crate::proportions::{
     bone_lengths, lengths_for_height, recover_proportions, spine_length_at_depth,

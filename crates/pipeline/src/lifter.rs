@@ -25,9 +25,19 @@ pub struct StageReport {
     pub iterations: usize,
 }
 
+/// Up to two joints a correction moved, with their new positions.
+pub type MovedJoints = [Option<(Joint, Point3<f64>)>; 2];
+
 /// The corrections of one frame (Steps 4 and 6), for counting (Table 5).
+///
+/// `moved` holds, for each correction in field order (left leg, right leg, neck,
+/// left arm, right arm), the new positions of the joints it moved, before the
+/// solve that follows; with each `Correction::Corrected { previous }` they give
+/// the pose before and after the correction (Eq. 36).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Corrections {
+    /// New positions of the moved joints, per correction.
+    pub moved: [MovedJoints; 5],
     /// Left leg.
     pub left_leg: Correction,
     /// Right leg.
@@ -43,6 +53,7 @@ pub struct Corrections {
 impl Default for Corrections {
     fn default() -> Self {
         Self {
+            moved: [[None; 2]; 5],
             left_leg: Correction::Kept,
             right_leg: Correction::Kept,
             neck: Correction::Kept,
@@ -86,6 +97,16 @@ pub struct Frame {
     pub pose: Option<Pose3>,
     /// What the lifter did.
     pub diagnostics: Diagnostics,
+}
+
+/// The new positions, in `pose`, of the joints a correction moved.
+fn moved(c: &Correction, pose: &Pose3) -> MovedJoints {
+    match c {
+        Correction::Corrected { previous, .. } => {
+            previous.map(|p| p.map(|(j, _)| (j, pose.get(j))))
+        }
+        _ => [None; 2],
+    }
 }
 
 /// A prior on a joint's depth: `e = z - target`, metres.
@@ -423,6 +444,8 @@ impl Lifter {
         if c.legs {
             d.corrections.left_leg = correct_leg(&mut pose, Side::Left, &LegRules::default());
             d.corrections.right_leg = correct_leg(&mut pose, Side::Right, &LegRules::default());
+            d.corrections.moved[0] = moved(&d.corrections.left_leg, &pose);
+            d.corrections.moved[1] = moved(&d.corrections.right_leg, &pose);
         }
         // Step 5: solve the legs.
         d.legs = Self::solve(
@@ -437,10 +460,13 @@ impl Lifter {
         // Step 6: neck and arms.
         if c.neck {
             d.corrections.neck = correct_neck(&mut pose, &NeckRules::default());
+            d.corrections.moved[2] = moved(&d.corrections.neck, &pose);
         }
         if c.arms {
             d.corrections.left_arm = correct_arm(&mut pose, Side::Left, &ArmRules::default());
             d.corrections.right_arm = correct_arm(&mut pose, Side::Right, &ArmRules::default());
+            d.corrections.moved[3] = moved(&d.corrections.left_arm, &pose);
+            d.corrections.moved[4] = moved(&d.corrections.right_arm, &pose);
         }
         // Step 7: solve the upper body with the hips fixed.
         let all: [Joint; 11] = [

@@ -81,13 +81,13 @@ pub struct Terms {
     pub reprojection: f64,
     /// `E_L`, Eq. 23. Default: 10 (bones ten times stiffer than reprojection).
     pub bone_length: f64,
-    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 1e-2.
+    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 3e-2.
     pub orientation: f64,
-    /// `E_A`, Eq. 27. Default: 1e-2.
+    /// `E_A`, Eq. 27. Default: 3e-2.
     pub shoulder_hip: f64,
-    /// `E_Rleg`, Eqs. 17-18. Default: 1e-2.
+    /// `E_Rleg`, Eqs. 17-18. Default: 3e-2.
     pub leg_suppression: f64,
-    /// `E_arm`, Eq. 20. Default: 1e-2.
+    /// `E_arm`, Eq. 20. Default: 3e-3.
     pub arm_suppression: f64,
     /// `beta` of the `S2` loss in the depth-order terms (`E_O1`, `E_O2`,
     /// `E_arm`), per metre of `r * depth difference`. The paper's `beta = 10` with
@@ -141,10 +141,10 @@ impl Default for Terms {
         Self {
             reprojection: 1.0,
             bone_length: 10.0,
-            orientation: 1e-2,
-            shoulder_hip: 1e-2,
-            leg_suppression: 1e-2,
-            arm_suppression: 1e-2,
+            orientation: 3e-2,
+            shoulder_hip: 3e-2,
+            leg_suppression: 3e-2,
+            arm_suppression: 3e-3,
             depth_order_beta_per_m: 10.0,
             waist_depth: 1.0,
         }

@@ -43,11 +43,11 @@ fn a_synthetic_walk_is_recovered() {
         "synthetic walk: MPJPE {mean:.1} mm, worst bone deviation {:.1} %",
         worst_bone * 100.0
     );
-    // Bounds from the measured run, 87 mm and 2.4 % (docs/pipeline.md): this
+    // Bounds from the measured run, 80 mm and 1.6 % (docs/pipeline.md): this
     // walk in place faces the camera, so every leg swing crosses the image
     // plane where a limb's two depth solutions meet, the hardest monocular case.
-    // Mean MPJPE under 110 mm, no bone more than 5 % off its recovered length.
-    assert!(mean < 110.0, "mean MPJPE {mean:.1} mm");
+    // Mean MPJPE under 100 mm, no bone more than 5 % off its recovered length.
+    assert!(mean < 100.0, "mean MPJPE {mean:.1} mm");
     assert!(worst_bone < 0.05, "a bone deviates {:.1} % from its length", worst_bone * 100.0);
 }
 
