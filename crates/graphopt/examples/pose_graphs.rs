@@ -2,7 +2,7 @@
 //! known ground truth) and prints what the optimizer did.
 //!
 //! ```text
-//! cargo run --release -p graphopt --example demo
+//! cargo run --release -p graphopt --example pose_graphs
 //! ```
 
 use graphopt::testing::{Synthetic, se2_grid, se3_grid};
