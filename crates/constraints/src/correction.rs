@@ -104,11 +104,20 @@ pub struct NeckRules {
     pub t3_deg: f64,
     /// `b_beta` inside the limits. Paper: 0.15.
     pub inside: f64,
+    /// The flip is adopted only if it raises `b` by more than this. Paper: 0
+    /// (any increase).
+    pub margin: f64,
 }
 
 impl Default for NeckRules {
     fn default() -> Self {
-        Self { t1: 80f64.to_radians().cos(), t2_deg: 30.0, t3_deg: 120.0, inside: 0.15 }
+        Self {
+            t1: 80f64.to_radians().cos(),
+            t2_deg: 30.0,
+            t3_deg: 120.0,
+            inside: 0.15,
+            margin: 0.0,
+        }
     }
 }
 
@@ -316,7 +325,7 @@ pub fn correct_neck(pose: &mut Pose3, rules: &NeckRules) -> Correction {
         return Correction::Kept;
     };
     match neck_confidence(pose, &flipped, rules) {
-        Some(b) if b > current => {
+        Some(b) if b > current + rules.margin => {
             pose.positions_m[Joint::Neck.index()] = flipped;
             Correction::Corrected {
                 candidate: Candidate::FlipEnd,

@@ -459,7 +459,9 @@ impl Lifter {
         )?;
         // Step 6: neck and arms.
         if c.neck {
-            d.corrections.neck = correct_neck(&mut pose, &NeckRules::default());
+            let rules =
+                NeckRules { margin: self.params.corrections.neck_margin, ..NeckRules::default() };
+            d.corrections.neck = correct_neck(&mut pose, &rules);
             d.corrections.moved[2] = moved(&d.corrections.neck, &pose);
         }
         if c.arms {

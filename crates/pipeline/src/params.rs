@@ -109,6 +109,9 @@ pub struct Corrections {
     pub legs: bool,
     /// Neck, 3.3.2 (1). Default: on.
     pub neck: bool,
+    /// The Neck flip is adopted only if it raises the confidence `b` of Eq. 14
+    /// by more than this (the paper: any increase, 0). Default: 0.
+    pub neck_margin: f64,
     /// Arms, 3.3.2 (2). Default: on.
     pub arms: bool,
 }
@@ -153,7 +156,7 @@ impl Default for Terms {
 
 impl Default for Corrections {
     fn default() -> Self {
-        Self { legs: true, neck: true, arms: true }
+        Self { legs: true, neck: true, neck_margin: 0.0, arms: true }
     }
 }
 

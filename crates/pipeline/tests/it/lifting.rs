@@ -120,7 +120,12 @@ fn every_stage_can_be_switched_off() {
     bare.terms.shoulder_hip = 0.0;
     bare.terms.leg_suppression = 0.0;
     bare.terms.arm_suppression = 0.0;
-    bare.corrections = pipeline::CorrectionSwitches { legs: false, neck: false, arms: false };
+    bare.corrections = pipeline::CorrectionSwitches {
+        legs: false,
+        neck: false,
+        arms: false,
+        ..Default::default()
+    };
     let run = |p: &Params| {
         let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, p.clone()).unwrap();
         let e: f64 = inputs
