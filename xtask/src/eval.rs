@@ -120,12 +120,7 @@ fn project_frame(
     let cam_mm: Vec<Point3<f64>> =
         frame_mm.iter().map(|p| cam.camera_from_world_mm.transform_point(p)).collect();
     let model = Layout::H36m17.to_points3(&cam_mm, head).unwrap_or([Point3::origin(); 15]);
-    let mut p = Pose2::default();
-    for j in Joint::ALL {
-        p.joints[j.index()] =
-            camera.project(&model[j.index()]).and_then(|px| Keypoint::new(px, 1.0));
-    }
-    p
+    pipeline::observe(camera, &model)
 }
 
 /// The lifting camera and the 2D frames of one sequence and camera for the

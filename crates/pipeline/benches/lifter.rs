@@ -8,23 +8,14 @@ use std::hint::black_box;
 
 use camera::{Camera, Intrinsics};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use pipeline::{Lifter, Params, synthetic};
-use skeleton::{Joint, Keypoint, Pose2};
+use pipeline::{Lifter, Params, observe, synthetic};
+use skeleton::Pose2;
 
 fn sequence() -> (Camera, Vec<Pose2>) {
     let camera =
         Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap());
-    let frames = synthetic::motion(500, 5.0)
-        .iter()
-        .map(|t| {
-            let mut p = Pose2::default();
-            for j in Joint::ALL {
-                p.joints[j.index()] =
-                    camera.project(&t.get(j)).and_then(|px| Keypoint::new(px, 1.0));
-            }
-            p
-        })
-        .collect();
+    let frames =
+        synthetic::motion(500, 5.0).iter().map(|t| observe(&camera, &t.positions_m)).collect();
     (camera, frames)
 }
 

@@ -11,24 +11,14 @@
 
 use camera::{Camera, Intrinsics};
 use pipeline::{
-    Lifter, Params, bone_lengths, recover_proportions, spine_length_at_depth, synthetic,
+    Lifter, Params, bone_lengths, observe, recover_proportions, spine_length_at_depth, synthetic,
 };
-use skeleton::{Joint, Keypoint, Pose2};
+use skeleton::{Joint, Pose2};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let camera = Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000)?);
     let truth = synthetic::motion(1000, 5.0);
-    let frames: Vec<Pose2> = truth
-        .iter()
-        .map(|t| {
-            let mut p = Pose2::default();
-            for j in Joint::ALL {
-                p.joints[j.index()] =
-                    camera.project(&t.get(j)).and_then(|px| Keypoint::new(px, 1.0));
-            }
-            p
-        })
-        .collect();
+    let frames: Vec<Pose2> = truth.iter().map(|t| observe(&camera, &t.positions_m)).collect();
     let params = Params::default();
     let proportions = recover_proportions(&[vec![frames.clone()]], &params)?;
     let spine =

@@ -13,17 +13,12 @@
 //!
 //! ```
 //! use camera::{Camera, Intrinsics};
-//! use pipeline::{Lifter, Params, synthetic};
-//! use skeleton::{Joint, Keypoint, Pose2};
+//! use pipeline::{Lifter, Params, observe, synthetic};
 //!
 //! let camera = Camera::pinhole(Intrinsics::new(1145.0, 1145.0, 500.0, 500.0, 1000, 1000)?);
 //! let mut lifter = Lifter::new(camera, synthetic::LENGTHS_M, Params::default())?;
 //! for truth in synthetic::motion(10, 5.0) {
-//!     let mut frame = Pose2::default();
-//!     for j in Joint::ALL {
-//!         frame.joints[j.index()] = camera.project(&truth.get(j)).and_then(|px| Keypoint::new(px, 1.0));
-//!     }
-//!     let lifted = lifter.lift(&frame)?;
+//!     let lifted = lifter.lift(&observe(&camera, &truth.positions_m))?;
 //!     assert!(lifted.pose.is_some());
 //! }
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -33,6 +28,7 @@
 pub use crate::batch::lift_sequences;
 pub use crate::error::Error;
 pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, StageReport};
+pub use crate::observe::observe;
 pub use crate::params::{Corrections as CorrectionSwitches, Params, Terms};
 pub use crate::proportions::{
     bone_lengths, lengths_for_height, recover_proportions, spine_length_at_depth,
@@ -43,5 +39,6 @@ pub mod synthetic;
 mod batch;
 mod error;
 mod lifter;
+mod observe;
 mod params;
 mod proportions;

@@ -5,7 +5,7 @@ mod alloc;
 mod lifting;
 
 use camera::{Camera, Intrinsics};
-use skeleton::{Joint, Keypoint, Pose2, Pose3};
+use skeleton::{Joint, Pose2, Pose3};
 
 /// A camera like Human3.6M's (1000 x 1000 px, about 47 degrees).
 pub(crate) fn camera() -> Camera {
@@ -14,11 +14,7 @@ pub(crate) fn camera() -> Camera {
 
 /// The projection of a 3D pose, every joint with confidence 1.
 pub(crate) fn project(camera: &Camera, pose: &Pose3) -> Pose2 {
-    let mut p = Pose2::default();
-    for j in Joint::ALL {
-        p.joints[j.index()] = camera.project(&pose.get(j)).and_then(|px| Keypoint::new(px, 1.0));
-    }
-    p
+    pipeline::observe(camera, &pose.positions_m)
 }
 
 /// Eq. 37 MPJPE in millimetres (root-aligned, scaled by true over supposed depth).
