@@ -146,6 +146,8 @@ fn depth_order_loss(p: &Params) -> constraints::Softplus {
 struct Stage {
     graph: Graph,
     workspace: Workspace,
+    /// The joints of this graph, in vertex order.
+    joints: &'static [Joint],
     /// Joint -> vertex, for the joints in this graph.
     vertex: [Option<VertexId>; NUM_JOINTS],
     /// Joint -> reprojection edge, for the free joints.
@@ -165,7 +167,12 @@ const LEG_JOINTS: [Joint; 7] = [
     Joint::RightKnee,
     Joint::RightAnkle,
 ];
-const UPPER_FREE: [Joint; 8] = [
+/// The joints of the upper-body solve: the Waist and hips first, fixed at their
+/// leg-solve values (`UPPER_FIXED` of them), then the free joints.
+const UPPER_JOINTS: [Joint; 11] = [
+    Joint::Waist,
+    Joint::LeftHip,
+    Joint::RightHip,
     Joint::Neck,
     Joint::Head,
     Joint::LeftShoulder,
@@ -175,7 +182,7 @@ const UPPER_FREE: [Joint; 8] = [
     Joint::RightElbow,
     Joint::RightWrist,
 ];
-const UPPER_FIXED: [Joint; 3] = [Joint::Waist, Joint::LeftHip, Joint::RightHip];
+const UPPER_FIXED: usize = 3;
 
 /// The G2O-Pose lifter for one person seen by one camera: built once with the
 /// person's bone lengths, then fed one 2D frame at a time ([`Lifter::lift`]).
@@ -300,37 +307,66 @@ impl Lifter {
         Ok(out)
     }
 
+    /// A stage over `joints`, the first `fixed` of them fixed: vertices, a
+    /// reprojection edge and the parent bone of every free joint, then the
+    /// stage's own edges from `extra`, which returns the depth-order edges and
+    /// the Waist prior, if any.
+    fn stage(
+        camera: &Camera,
+        lengths: &[f64; NUM_BONES],
+        p: &Params,
+        wr: f64,
+        joints: &'static [Joint],
+        fixed: usize,
+        extra: impl FnOnce(
+            &mut Graph,
+            &dyn Fn(Joint) -> VertexId,
+        ) -> Result<(Vec<EdgeId>, Option<EdgeId>), Error>,
+    ) -> Result<Stage, Error> {
+        let mut graph = Graph::new();
+        let mut vertex = [None; NUM_JOINTS];
+        Self::add_joints(&mut graph, joints, &mut vertex);
+        for j in &joints[..fixed] {
+            if let Some(id) = vertex[j.index()] {
+                graph.set_fixed(id, true);
+            }
+        }
+        let free = &joints[fixed..];
+        let reprojection = Self::add_reprojections(&mut graph, &vertex, free, camera, wr)?;
+        // The Waist has no parent bone; every other free joint has one.
+        Self::add_bones(&mut graph, &vertex, lengths, free, p.terms.bone_length)?;
+        let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
+        let (depth_orders, waist_prior) = extra(&mut graph, &v)?;
+        let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
+        Ok(Stage { graph, workspace, joints, vertex, reprojection, depth_orders, waist_prior })
+    }
+
     fn leg_stage(
         camera: &Camera,
         lengths: &[f64; NUM_BONES],
         p: &Params,
         wr: f64,
     ) -> Result<Stage, Error> {
-        let mut graph = Graph::new();
-        let mut vertex = [None; NUM_JOINTS];
-        Self::add_joints(&mut graph, &LEG_JOINTS, &mut vertex);
-        let reprojection = Self::add_reprojections(&mut graph, &vertex, &LEG_JOINTS, camera, wr)?;
-        Self::add_bones(&mut graph, &vertex, lengths, &LEG_JOINTS[1..], p.terms.bone_length)?;
-        let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
-        let mut o2 = DepthOrder::lower_body(v(Joint::LeftHip), v(Joint::RightHip), 0.0);
-        o2.weight = p.terms.orientation;
-        o2.loss = depth_order_loss(p);
-        let depth_orders = vec![graph.add_edge(o2)?];
-        for (knee, hip, other) in [
-            (Joint::LeftKnee, Joint::LeftHip, Joint::RightHip),
-            (Joint::RightKnee, Joint::RightHip, Joint::LeftHip),
-        ] {
-            let mut e = LegSuppression::new(v(knee), v(hip), v(other));
-            e.weight = p.terms.leg_suppression;
-            graph.add_edge(e)?;
-        }
-        let waist_prior = Some(graph.add_edge(DepthPrior {
-            vertex: [v(Joint::Waist)],
-            target: p.supposed_depth_m,
-            weight: p.terms.waist_depth,
-        })?);
-        let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
-        Ok(Stage { graph, workspace, vertex, reprojection, depth_orders, waist_prior })
+        Self::stage(camera, lengths, p, wr, &LEG_JOINTS, 0, |graph, v| {
+            let mut o2 = DepthOrder::lower_body(v(Joint::LeftHip), v(Joint::RightHip), 0.0);
+            o2.weight = p.terms.orientation;
+            o2.loss = depth_order_loss(p);
+            let depth_orders = vec![graph.add_edge(o2)?];
+            for (knee, hip, other) in [
+                (Joint::LeftKnee, Joint::LeftHip, Joint::RightHip),
+                (Joint::RightKnee, Joint::RightHip, Joint::LeftHip),
+            ] {
+                let mut e = LegSuppression::new(v(knee), v(hip), v(other));
+                e.weight = p.terms.leg_suppression;
+                graph.add_edge(e)?;
+            }
+            let waist_prior = graph.add_edge(DepthPrior {
+                vertex: [v(Joint::Waist)],
+                target: p.supposed_depth_m,
+                weight: p.terms.waist_depth,
+            })?;
+            Ok((depth_orders, Some(waist_prior)))
+        })
     }
 
     fn upper_stage(
@@ -339,49 +375,38 @@ impl Lifter {
         p: &Params,
         wr: f64,
     ) -> Result<Stage, Error> {
-        let mut graph = Graph::new();
-        let mut vertex = [None; NUM_JOINTS];
-        Self::add_joints(&mut graph, &UPPER_FIXED, &mut vertex);
-        Self::add_joints(&mut graph, &UPPER_FREE, &mut vertex);
-        for j in UPPER_FIXED {
-            if let Some(id) = vertex[j.index()] {
-                graph.set_fixed(id, true);
+        Self::stage(camera, lengths, p, wr, &UPPER_JOINTS, UPPER_FIXED, |graph, v| {
+            let t = &p.terms;
+            let edges = [
+                (
+                    DepthOrder::upper_body(v(Joint::LeftShoulder), v(Joint::RightShoulder), 0.0),
+                    t.orientation,
+                ),
+                (
+                    DepthOrder::left_arm(v(Joint::LeftElbow), v(Joint::LeftShoulder), 0.0),
+                    t.arm_suppression,
+                ),
+                (
+                    DepthOrder::right_arm(v(Joint::RightShoulder), v(Joint::RightElbow), 0.0),
+                    t.arm_suppression,
+                ),
+            ];
+            let mut depth_orders = Vec::new();
+            for (mut e, w) in edges {
+                e.weight = w;
+                e.loss = depth_order_loss(p);
+                depth_orders.push(graph.add_edge(e)?);
             }
-        }
-        let reprojection = Self::add_reprojections(&mut graph, &vertex, &UPPER_FREE, camera, wr)?;
-        Self::add_bones(&mut graph, &vertex, lengths, &UPPER_FREE, p.terms.bone_length)?;
-        let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
-        let t = &p.terms;
-        let mut edges = [
-            (
-                DepthOrder::upper_body(v(Joint::LeftShoulder), v(Joint::RightShoulder), 0.0),
-                t.orientation,
-            ),
-            (
-                DepthOrder::left_arm(v(Joint::LeftElbow), v(Joint::LeftShoulder), 0.0),
-                t.arm_suppression,
-            ),
-            (
-                DepthOrder::right_arm(v(Joint::RightShoulder), v(Joint::RightElbow), 0.0),
-                t.arm_suppression,
-            ),
-        ];
-        let mut depth_orders = Vec::new();
-        for (e, w) in &mut edges {
-            e.weight = *w;
-            e.loss = depth_order_loss(p);
-            depth_orders.push(graph.add_edge(e.clone())?);
-        }
-        let mut a = ShoulderHipParallel::new(
-            v(Joint::LeftShoulder),
-            v(Joint::RightShoulder),
-            v(Joint::LeftHip),
-            v(Joint::RightHip),
-        );
-        a.weight = t.shoulder_hip;
-        graph.add_edge(a)?;
-        let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
-        Ok(Stage { graph, workspace, vertex, reprojection, depth_orders, waist_prior: None })
+            let mut a = ShoulderHipParallel::new(
+                v(Joint::LeftShoulder),
+                v(Joint::RightShoulder),
+                v(Joint::LeftHip),
+                v(Joint::RightHip),
+            );
+            a.weight = t.shoulder_hip;
+            graph.add_edge(a)?;
+            Ok((depth_orders, None))
+        })
     }
 
     /// Lifts one 2D frame.
@@ -453,7 +478,6 @@ impl Lifter {
             &mut pose,
             frame,
             r,
-            &LEG_JOINTS,
             &self.solver,
             self.params.supposed_depth_m,
         )?;
@@ -471,25 +495,11 @@ impl Lifter {
             d.corrections.moved[4] = moved(&d.corrections.right_arm, &pose);
         }
         // Step 7: solve the upper body with the hips fixed.
-        let all: [Joint; 11] = [
-            Joint::Waist,
-            Joint::LeftHip,
-            Joint::RightHip,
-            Joint::Neck,
-            Joint::Head,
-            Joint::LeftShoulder,
-            Joint::LeftElbow,
-            Joint::LeftWrist,
-            Joint::RightShoulder,
-            Joint::RightElbow,
-            Joint::RightWrist,
-        ];
         d.upper = Self::solve(
             &mut self.upper,
             &mut pose,
             frame,
             r,
-            &all,
             &self.solver,
             self.params.supposed_depth_m,
         )?;
@@ -507,11 +517,10 @@ impl Lifter {
         pose: &mut Pose3,
         frame: &Pose2,
         r: f64,
-        joints: &[Joint],
         params: &graphopt::Params,
         depth: f64,
     ) -> Result<StageReport, Error> {
-        for &j in joints {
+        for &j in stage.joints {
             if let Some(v) = stage.vertex[j.index()]
                 && let Some(x) = stage.graph.vertex_mut::<Vector3<f64>>(v)
             {
@@ -534,7 +543,7 @@ impl Lifter {
             edge.target = depth;
         }
         let report = stage.workspace.optimize(&mut stage.graph, params)?;
-        for &j in joints {
+        for &j in stage.joints {
             if let Some(v) = stage.vertex[j.index()]
                 && !stage.graph.is_fixed(v)
                 && let Some(x) = stage.graph.vertex::<Vector3<f64>>(v)
