@@ -109,18 +109,26 @@ fn parse(args: &[String]) -> Result<Options, String> {
     Ok(o)
 }
 
-/// The ground-truth 2D pose of one frame: the 17 world joints (mm) through the
-/// camera, mapped to the model.
+/// The model's 15 joints of one frame in the camera frame, millimetres: the 17
+/// world joints through the extrinsics, mapped by `Layout::H36m17`.
+fn model_in_camera_mm(
+    frame_mm: &[Point3<f64>; 17],
+    cam: &eval::h36m::SubjectCamera,
+    head: HeadPoint,
+) -> [Point3<f64>; 15] {
+    let cam_mm: Vec<Point3<f64>> =
+        frame_mm.iter().map(|p| cam.camera_from_world_mm.transform_point(p)).collect();
+    Layout::H36m17.to_points3(&cam_mm, head).unwrap_or([Point3::origin(); 15])
+}
+
+/// The ground-truth 2D pose of one frame: its model joints through `camera`.
 fn project_frame(
     frame_mm: &[Point3<f64>; 17],
     cam: &eval::h36m::SubjectCamera,
     camera: &camera::Camera,
     head: HeadPoint,
 ) -> Pose2 {
-    let cam_mm: Vec<Point3<f64>> =
-        frame_mm.iter().map(|p| cam.camera_from_world_mm.transform_point(p)).collect();
-    let model = Layout::H36m17.to_points3(&cam_mm, head).unwrap_or([Point3::origin(); 15]);
-    pipeline::observe(camera, &model)
+    pipeline::observe(camera, &model_in_camera_mm(frame_mm, cam, head))
 }
 
 /// The lifting camera and the 2D frames of one sequence and camera for the
@@ -207,9 +215,10 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
     let mut lift_seconds = 0.0;
     for subject in &subjects {
         let cameras = data.cameras(subject).map_err(|e| e.to_string())?;
-        // Step 1 as the paper runs it: proportions from every action and view of
-        // the subject (ground-truth 2D).
-        let mut actions_2d = Vec::new();
+        // Each sequence is read and its 2D inputs made once, for Step 1 and
+        // then for lifting. Step 1 as the paper runs it: proportions from every
+        // action and view of the subject, on the same kind of input.
+        let mut loaded = Vec::new();
         for entry in
             data.sequences.iter().filter(|s| &s.subject == subject && o.actions.contains(&s.action))
         {
@@ -217,37 +226,29 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
             let frames = if o.quick { seq.frames_mm.len().min(200) } else { seq.frames_mm.len() };
             let mut views = Vec::new();
             for cam in &cameras {
-                if let Some((_, v)) = inputs_2d(&data, o.input, entry, &seq, frames, cam, head)? {
-                    views.push(v);
+                if let Some((camera, v)) =
+                    inputs_2d(&data, o.input, entry, &seq, frames, cam, head)?
+                {
+                    views.push((cam, camera, v));
                 }
             }
-            actions_2d.push(views);
+            loaded.push((entry, seq, frames, views));
         }
+        let actions_2d: Vec<Vec<&[Pose2]>> = loaded
+            .iter()
+            .map(|(_, _, _, views)| views.iter().map(|(_, _, v)| v.as_slice()).collect())
+            .collect();
         let props =
             pipeline::recover_proportions(&actions_2d, &o.params).map_err(|e| e.to_string())?;
         let mut true_props = None;
         let mut length_error = (0.0, 0usize);
-        for entry in
-            data.sequences.iter().filter(|s| &s.subject == subject && o.actions.contains(&s.action))
-        {
-            let seq = data.load_sequence(entry).map_err(|e| e.to_string())?;
-            let frames = if o.quick { seq.frames_mm.len().min(200) } else { seq.frames_mm.len() };
-            for cam in &cameras {
-                let Some((camera, inputs)) =
-                    inputs_2d(&data, o.input, entry, &seq, frames, cam, head)?
-                else {
-                    continue;
-                };
+        for (entry, seq, frames, views) in loaded {
+            for (cam, camera, inputs) in views {
                 // Truth in the camera frame, metres, in the model's 15 joints.
                 let truth: Vec<[Point3<f64>; 15]> = seq.frames_mm[..frames]
                     .iter()
                     .map(|f| {
-                        let cam_mm: Vec<Point3<f64>> =
-                            f.iter().map(|p| cam.camera_from_world_mm.transform_point(p)).collect();
-                        let model = Layout::H36m17
-                            .to_points3(&cam_mm, head)
-                            .unwrap_or([Point3::origin(); 15]);
-                        model.map(|p| Point3::from(p.coords / 1000.0))
+                        model_in_camera_mm(f, cam, head).map(|p| Point3::from(p.coords / 1000.0))
                     })
                     .collect();
                 if true_props.is_none() {
@@ -344,7 +345,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
                         }
                     }
                 }
-                jobs.push((camera, *lifter.lengths(), inputs.clone()));
+                jobs.push((camera, *lifter.lengths(), inputs));
                 let o_acc = orientation.entry(entry.action.clone()).or_default();
                 for (f, t) in out.iter().zip(&truth) {
                     let (fx, scored) = true_orientation(t);

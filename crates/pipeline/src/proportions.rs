@@ -23,15 +23,16 @@ use crate::params::Params;
 /// # Errors
 ///
 /// [`Error::Proportions`] if no view shows the spine and every bone at least once.
-pub fn recover_proportions(
-    actions: &[Vec<Vec<Pose2>>],
-    params: &Params,
-) -> Result<[f64; NUM_BONES], Error> {
+pub fn recover_proportions<A, V>(actions: &[A], params: &Params) -> Result<[f64; NUM_BONES], Error>
+where
+    A: AsRef<[V]>,
+    V: AsRef<[Pose2]>,
+{
     let mut per_action = Vec::new();
-    for views in actions {
+    for views in actions.iter().map(AsRef::as_ref) {
         let mut sum = [0.0f64; NUM_BONES];
         let mut count = [0usize; NUM_BONES];
-        for frames in views {
+        for frames in views.iter().map(AsRef::as_ref) {
             if let Some(s) = view_proportions(
                 frames,
                 params.proportion_ratio_of_maxima,
