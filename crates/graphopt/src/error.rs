@@ -41,6 +41,10 @@ pub enum Error {
         /// Residual or Jacobian.
         what: NonFiniteKind,
     },
+    /// The linear solver could not be set up for the graph's structure (faer's
+    /// ordering or symbolic factorization failed, e.g. out of memory).
+    #[error("linear solver set-up failed: {0}")]
+    LinearSolver(String),
     /// A line of a g2o file could not be read.
     #[error("line {line}: {message}")]
     Parse {

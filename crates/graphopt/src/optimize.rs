@@ -207,7 +207,8 @@ impl Workspace {
     ///
     /// # Errors
     ///
-    /// [`Error::EmptyGraph`] for a graph without vertices.
+    /// [`Error::EmptyGraph`] for a graph without vertices, [`Error::LinearSolver`] if
+    /// faer cannot order or analyze its structure.
     pub fn new(graph: &Graph, solver: LinearSolver) -> Result<Self, Error> {
         if graph.vertex_count() == 0 {
             return Err(Error::EmptyGraph);
@@ -301,8 +302,7 @@ impl Workspace {
             LinearSolver::Auto if n <= DENSE_MAX_DIM => LinearSolverKind::Dense,
             LinearSolver::Auto => LinearSolverKind::Sparse,
         };
-        let backend =
-            Backend::new(&pattern, kind).map_err(|message| Error::Parse { line: 0, message })?;
+        let backend = Backend::new(&pattern, kind).map_err(Error::LinearSolver)?;
         let diag_pos = pattern.diagonal_positions();
         let backups = free_vertices.iter().map(|&v| graph.values[v as usize].clone_box()).collect();
         let probes = graph.values.iter().map(|v| v.clone_box()).collect();
