@@ -35,16 +35,14 @@ pub struct G2o {
     pub skipped: BTreeMap<String, usize>,
     /// Edges whose information was not PSD and was clamped.
     pub clamped_information: usize,
+    /// File id to vertex, built while parsing.
+    index: BTreeMap<i64, VertexId>,
 }
 
 impl G2o {
     /// The vertex with the given file id.
     pub fn vertex_id(&self, file_id: i64) -> Option<VertexId> {
-        self.ids
-            .binary_search(&file_id)
-            .ok()
-            .map(|i| VertexId(i as u32))
-            .or_else(|| self.ids.iter().position(|&x| x == file_id).map(|i| VertexId(i as u32)))
+        self.index.get(&file_id).copied()
     }
 
     /// Whether any vertex is fixed.
@@ -182,7 +180,7 @@ pub fn parse(text: &str) -> Result<G2o, Error> {
         })?;
         graph.set_fixed(v, true);
     }
-    Ok(G2o { graph, ids, skipped, clamped_information: clamped })
+    Ok(G2o { graph, ids, skipped, clamped_information: clamped, index })
 }
 
 /// Reads a g2o file.
