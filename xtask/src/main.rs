@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 mod eval;
+mod fixtures;
 mod layers;
 #[cfg(test)]
 mod tidy;
@@ -25,6 +26,7 @@ fn main() -> ExitCode {
         Some("ci") => ci(),
         Some("layers") => layers::check(&project_root()),
         Some("eval") => eval::run(&args[1..]),
+        Some("fixtures") => fixtures::run(&project_root(), &args[1..]),
         Some("check-report") => eval::check_report(&args[1..]),
         Some("help" | "-h" | "--help") | None => {
             println!("{USAGE}");
@@ -46,6 +48,8 @@ const USAGE: &str = "usage: cargo xtask <task>
 tasks:
   ci       fmt check, clippy -D warnings, all tests, docs -D warnings, layering check
   layers   check the crate dependency layering of ARCHITECTURE.md
+  fixtures [--check]
+           write fixtures/ from the project's code (or check they are current)
   check-report REPORT.json
            fail if an eval report misses a key or holds a non-finite number
   eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole|sh|noise:SIGMA]

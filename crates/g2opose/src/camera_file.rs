@@ -1,0 +1,177 @@
+//! Camera files (RON or JSON) and the default camera for an image size.
+
+use std::path::Path;
+
+use camera::{Camera, DEFAULT_HORIZONTAL_FOV_DEG, Distortion, Intrinsics};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+use crate::input::read_capped;
+
+/// A camera as written in a `--camera` file, in pixels.
+///
+/// RON:
+///
+/// ```text
+/// (fx: 1145.0, fy: 1144.0, cx: 512.5, cy: 515.5, width: 1000, height: 1002,
+///  distortion: opencv(radial: (-0.2, 0.24, -0.002), tangential: (-0.0002, -0.0001)))
+/// ```
+///
+/// JSON: the same keys; `"distortion": {"opencv": {"radial": [..], "tangential": [..]}}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct CameraFile {
+    pub(crate) fx: f64,
+    pub(crate) fy: f64,
+    pub(crate) cx: f64,
+    pub(crate) cy: f64,
+    pub(crate) width: u32,
+    pub(crate) height: u32,
+    #[serde(default)]
+    pub(crate) distortion: DistortionFile,
+}
+
+/// The lens model of a camera file.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub(crate) enum DistortionFile {
+    /// A pinhole.
+    #[default]
+    None,
+    /// OpenCV's `k1 k2 p1 p2 k3`, as `radial: [k1, k2, k3]`, `tangential: [p1, p2]`.
+    Opencv { radial: [f64; 3], tangential: [f64; 2] },
+    /// The Human3.6M model (VideoPose3D's coefficient order).
+    H36m { radial: [f64; 3], tangential: [f64; 2] },
+}
+
+impl CameraFile {
+    /// The camera file of a checked camera.
+    pub(crate) fn of(camera: &Camera) -> Self {
+        let k = camera.intrinsics();
+        let distortion = match *camera.distortion() {
+            Distortion::None => DistortionFile::None,
+            Distortion::BrownConrady { radial, tangential } => {
+                DistortionFile::Opencv { radial, tangential }
+            }
+            Distortion::H36m { radial, tangential } => DistortionFile::H36m { radial, tangential },
+        };
+        Self {
+            fx: k.fx(),
+            fy: k.fy(),
+            cx: k.cx(),
+            cy: k.cy(),
+            width: k.width(),
+            height: k.height(),
+            distortion,
+        }
+    }
+
+    /// The checked camera; `path` names the file in the error.
+    pub(crate) fn to_camera(&self, path: &Path) -> Result<Camera, Error> {
+        let bad = |e: camera::Error| Error::input(path, format!("camera: {e}"));
+        let k = Intrinsics::new(self.fx, self.fy, self.cx, self.cy, self.width, self.height)
+            .map_err(bad)?;
+        let d = match self.distortion {
+            DistortionFile::None => Distortion::None,
+            DistortionFile::Opencv { radial, tangential } => {
+                Distortion::BrownConrady { radial, tangential }
+            }
+            DistortionFile::H36m { radial, tangential } => Distortion::H36m { radial, tangential },
+        };
+        Camera::new(k, d).map_err(bad)
+    }
+}
+
+/// Reads a camera file: JSON if its name ends in `.json`, RON otherwise.
+pub(crate) fn read(path: &Path) -> Result<Camera, Error> {
+    let text = read_capped(path, 1 << 20)?;
+    let file: CameraFile = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        serde_json::from_str(&text).map_err(|e| Error::input(path, format!("camera JSON: {e}")))?
+    } else {
+        ron::from_str(&text).map_err(|e| Error::input(path, format!("camera RON: {e}")))?
+    };
+    file.to_camera(path)
+}
+
+/// A pinhole for an uncalibrated camera of `width x height` pixels with the
+/// default horizontal field of view.
+pub(crate) fn default_for(width: u32, height: u32) -> Result<Camera, Error> {
+    Intrinsics::from_fov(width, height, DEFAULT_HORIZONTAL_FOV_DEG)
+        .map(Camera::pinhole)
+        .map_err(|e| Error::Usage(format!("--image-size: {e}")))
+}
+
+/// Parses `WxH`.
+pub(crate) fn parse_image_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, e.g. 1920x1080, got {text:?}"))?;
+    let parse = |s: &str| {
+        s.trim().parse::<u32>().map_err(|_| format!("{s:?} is not a whole number of pixels"))
+    };
+    let (w, h) = (parse(w)?, parse(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("image size must be positive, got {w}x{h}"));
+    }
+    Ok((w, h))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("g2opose-camera-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn ron_and_json_give_the_same_camera() {
+        let ron = tmp(
+            "c.ron",
+            "(fx: 1000.0, fy: 1001.0, cx: 500.0, cy: 400.0, width: 1000, height: 800,\
+             distortion: opencv(radial: (-0.1, 0.01, 0.0), tangential: (0.001, 0.0)))",
+        );
+        let json = tmp(
+            "c.json",
+            r#"{"fx": 1000, "fy": 1001, "cx": 500, "cy": 400, "width": 1000, "height": 800,
+               "distortion": {"opencv": {"radial": [-0.1, 0.01, 0.0], "tangential": [0.001, 0.0]}}}"#,
+        );
+        let a = read(&ron).unwrap();
+        let b = read(&json).unwrap();
+        assert_eq!(CameraFile::of(&a), CameraFile::of(&b));
+        assert_eq!(a.intrinsics().fy(), 1001.0);
+        assert!(matches!(a.distortion(), Distortion::BrownConrady { .. }));
+        // Round trip through the file type.
+        let again = CameraFile::of(&a).to_camera(&ron).unwrap();
+        assert_eq!(CameraFile::of(&again), CameraFile::of(&a));
+    }
+
+    #[test]
+    fn bad_cameras_name_the_file_and_the_problem() {
+        for (text, needle) in [
+            ("(fx: 0.0, fy: 1.0, cx: 1.0, cy: 1.0, width: 10, height: 10)", "focal"),
+            ("(fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0, width: 0, height: 10)", "image size"),
+            ("(fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0)", "width"),
+            ("(fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0, width: 1, height: 1, zoom: 2.0)", "zoom"),
+        ] {
+            let p = tmp("bad.ron", text);
+            let e = read(&p).unwrap_err().to_string();
+            assert!(e.contains("bad.ron") && e.contains(needle), "{e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+    }
+
+    #[test]
+    fn image_sizes_parse_or_say_why_not() {
+        assert_eq!(parse_image_size("1920x1080"), Ok((1920, 1080)));
+        assert!(parse_image_size("0x10").unwrap_err().contains("positive"));
+        assert!(parse_image_size("1920").is_err());
+        assert!(parse_image_size("ax10").is_err());
+        let c = default_for(1920, 1080).unwrap();
+        assert!((c.intrinsics().horizontal_fov_deg() - DEFAULT_HORIZONTAL_FOV_DEG).abs() < 1e-9);
+    }
+}

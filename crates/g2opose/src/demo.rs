@@ -1,0 +1,93 @@
+//! `g2opose demo`: the whole pipeline on the embedded sequence of
+//! `fixtures/demo/` (made by `cargo xtask fixtures`), scored against its
+//! ground truth.
+
+use std::path::Path;
+
+use nalgebra::Point3;
+use serde::Deserialize;
+use skeleton::{Joint, NUM_JOINTS};
+
+use crate::error::Error;
+use crate::{input, lift, output, render};
+
+const KEYPOINTS: &str = include_str!("../../../fixtures/demo/keypoints.json");
+const TRUTH: &str = include_str!("../../../fixtures/demo/truth.json");
+
+#[derive(Deserialize)]
+struct Truth {
+    frames: Vec<[[f64; 3]; NUM_JOINTS]>,
+}
+
+/// The demo's numbers.
+#[derive(Debug)]
+pub(crate) struct Summary {
+    /// Frames lifted.
+    pub(crate) frames: usize,
+    /// Eq. 37 MPJPE over the frames with a pose, mm.
+    pub(crate) mpjpe_mm: f64,
+    /// Frames with a correction.
+    pub(crate) corrected: usize,
+    /// Lifting speed, frames per second, one thread.
+    pub(crate) fps: f64,
+    /// The lifted sequence.
+    pub(crate) lifted: lift::Lifted,
+}
+
+/// Lifts the embedded sequence.
+pub(crate) fn lift_demo() -> Result<Summary, Error> {
+    let path = Path::new("fixtures/demo/keypoints.json");
+    let value = serde_json::from_str(KEYPOINTS).map_err(|e| Error::input(path, e.to_string()))?;
+    let input =
+        input::from_value(path, &value, Some(input::Format::G2opose), None, &mut Vec::new())?;
+    let camera = input.camera.ok_or_else(|| Error::input(path, "the demo has no camera"))?;
+    let truth: Truth = serde_json::from_str(TRUTH)
+        .map_err(|e| Error::input(Path::new("fixtures/demo/truth.json"), e.to_string()))?;
+    let params = pipeline::Params::default();
+    let d_s = params.supposed_depth_m;
+    let options = lift::Options { params, height_m: None, progress: false };
+    let lifted = lift::lift(&input, &camera, &options, &mut Vec::new())?;
+    let mut total = 0.0;
+    let mut scored = 0;
+    for (f, t) in lifted.frames.iter().zip(&truth.frames) {
+        if let Some(pose) = f.pose() {
+            let truth: Vec<Point3<f64>> = t.iter().map(|p| Point3::from(*p)).collect();
+            let d_gt = truth[Joint::Waist.index()].z;
+            total += eval::metrics::mpjpe_eq37(&pose.positions_m, &truth, d_s, d_gt);
+            scored += 1;
+        }
+    }
+    let corrected = lifted.frames.iter().filter(|f| !f.diagnostics.corrections.is_empty()).count();
+    Ok(Summary {
+        frames: lifted.frames.len(),
+        mpjpe_mm: 1000.0 * total / f64::from(scored.max(1)),
+        corrected,
+        fps: lifted.lifting_fps,
+        lifted,
+    })
+}
+
+/// Runs the demo and draws its middle frame to `picture`.
+pub(crate) fn run(picture: &Path) -> Result<(), Error> {
+    // Check the picture's type before the work.
+    render::Picture::of(picture)?;
+    let s = lift_demo()?;
+    println!(
+        "g2opose demo: lifted {} frames of a synthetic walk, turn and arm raise (1.5 px noise)",
+        s.frames
+    );
+    println!("  MPJPE (Eq. 37, root-aligned): {:.1} mm", s.mpjpe_mm);
+    println!("  frames with a reverse-joint correction: {}", s.corrected);
+    println!("  speed: {:.0} frames/s on one thread (the paper: 32)", s.fps);
+    let middle = &s.lifted.frames[s.frames / 2];
+    let camera = s.lifted.camera.to_camera(Path::new("fixtures/demo/keypoints.json"))?;
+    let scene = render::frame_scene(
+        &camera,
+        &middle.pose2(),
+        middle.pose().as_ref(),
+        &format!("g2opose demo, frame {}", middle.index),
+    );
+    output::write_atomic(picture, &render::encode(&scene, picture)?)?;
+    println!("  picture: {}", picture.display());
+    Ok(())
+}

@@ -1,0 +1,914 @@
+//! Reading 2D keypoints: OpenPose, COCO results, MediaPipe, Human3.6M
+//! detections and the project's own format, with format guessing.
+//!
+//! Every reader turns its file into per-frame keypoint lists of one [`Layout`]
+//! (or the model's own 15 joints); [`Input`] holds the converted [`Pose2`]
+//! frames. A frame without a person is a [`Pose2`] with no joint, which the
+//! lifter reports as a gap. docs/cli.md documents every format.
+
+use std::path::{Path, PathBuf};
+
+use camera::Camera;
+use nalgebra::Point2;
+use serde_json::Value;
+use skeleton::{HeadPoint, Joint, Keypoint, Layout, NUM_JOINTS, Pose2, RawKeypoint};
+
+use crate::camera_file::CameraFile;
+use crate::error::Error;
+
+/// The largest input file read, bytes: far above any real keypoint file, and
+/// small enough that a wrong path (a video, a disk image) fails at once.
+pub(crate) const MAX_INPUT_BYTES: u64 = 512 << 20;
+
+/// The most frames (files of an OpenPose directory, or frames of a file).
+pub(crate) const MAX_FRAMES: usize = 10_000_000;
+
+/// The largest pixel coordinate accepted: a thousand times a large image.
+/// Beyond it a value is garbage, and squaring it would overflow the solver.
+pub(crate) const MAX_PIXEL: f64 = 1e7;
+
+/// The format tag of the project's own keypoint files.
+pub(crate) const OWN_FORMAT: &str = "g2opose-keypoints-v1";
+
+/// An input format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Format {
+    /// OpenPose JSON: a directory of per-frame files or one file (BODY_25 or COCO-18).
+    Openpose,
+    /// COCO keypoint results: a list of `{image_id, keypoints, score}` (COCO-17 or Halpe-26).
+    Coco,
+    /// MediaPipe Pose: 33 landmarks per frame, pixels or normalized.
+    Mediapipe,
+    /// A Human3.6M Stacked Hourglass detection file (`h36m-sh-detections-v1`).
+    H36m,
+    /// The project's own format (`g2opose-keypoints-v1`).
+    G2opose,
+}
+
+impl Format {
+    /// The name used on the command line.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Format::Openpose => "openpose",
+            Format::Coco => "coco",
+            Format::Mediapipe => "mediapipe",
+            Format::H36m => "h36m",
+            Format::G2opose => "g2opose",
+        }
+    }
+}
+
+/// The keypoint layout of an input: a detector's, or the model's 15 joints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum InputLayout {
+    /// A detector's or dataset's layout.
+    Layout(Layout),
+    /// The 15 joints of the model, in [`Joint::ALL`] order.
+    Model,
+}
+
+impl InputLayout {
+    /// Every layout by the name the own format uses.
+    const NAMED: [(&'static str, InputLayout); 8] = [
+        ("g2opose15", InputLayout::Model),
+        ("coco17", InputLayout::Layout(Layout::Coco17)),
+        ("body25", InputLayout::Layout(Layout::OpenPoseBody25)),
+        ("coco18", InputLayout::Layout(Layout::OpenPoseCoco18)),
+        ("mediapipe33", InputLayout::Layout(Layout::MediaPipe33)),
+        ("halpe26", InputLayout::Layout(Layout::Halpe26)),
+        ("h36m17", InputLayout::Layout(Layout::H36m17)),
+        ("sh16", InputLayout::Layout(Layout::StackedHourglass16)),
+    ];
+
+    fn from_tag(tag: &str) -> Option<Self> {
+        Self::NAMED.iter().find(|(n, _)| n.eq_ignore_ascii_case(tag)).map(|(_, l)| *l)
+    }
+
+    /// A readable name.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            InputLayout::Layout(l) => l.name(),
+            InputLayout::Model => "g2opose 15 joints",
+        }
+    }
+
+    fn count(self) -> usize {
+        match self {
+            InputLayout::Layout(l) => l.keypoint_count(),
+            InputLayout::Model => NUM_JOINTS,
+        }
+    }
+
+    fn to_pose2(self, keypoints: &[RawKeypoint]) -> Result<Pose2, String> {
+        match self {
+            InputLayout::Layout(l) => {
+                l.to_pose2(keypoints, HeadPoint::Face).map_err(|e| e.to_string())
+            }
+            InputLayout::Model => {
+                if keypoints.len() != NUM_JOINTS {
+                    return Err(format!(
+                        "expected {NUM_JOINTS} keypoints, got {}",
+                        keypoints.len()
+                    ));
+                }
+                let mut pose = Pose2::default();
+                for (j, k) in keypoints.iter().enumerate() {
+                    if k.confidence > 0.0 {
+                        pose.joints[j] = Keypoint::new(Point2::new(k.x, k.y), k.confidence);
+                    }
+                }
+                Ok(pose)
+            }
+        }
+    }
+
+    /// Where each model joint comes from, for the output's record.
+    pub(crate) fn describe(self, joint: Joint) -> String {
+        match self {
+            InputLayout::Layout(l) => l.describe(joint, HeadPoint::Face),
+            InputLayout::Model => joint.name().to_string(),
+        }
+    }
+}
+
+/// A read input.
+#[derive(Clone, Debug)]
+pub(crate) struct Input {
+    /// The file or directory read.
+    pub(crate) path: PathBuf,
+    /// Its format.
+    pub(crate) format: Format,
+    /// Its keypoint layout.
+    pub(crate) layout: InputLayout,
+    /// Per frame, the model's joints in pixels (no joint where nobody was seen).
+    pub(crate) frames: Vec<Pose2>,
+    /// Frame names (OpenPose file names, COCO image ids), where the format has them.
+    pub(crate) frame_names: Vec<String>,
+    /// The image size, if the file says.
+    pub(crate) image_size: Option<(u32, u32)>,
+    /// The camera, if the file holds or names one.
+    pub(crate) camera: Option<Camera>,
+    /// Frames per second, if the file says.
+    pub(crate) fps: Option<f64>,
+    /// What the user should know about how the input was read.
+    pub(crate) notes: Vec<String>,
+}
+
+/// Reads a file of at most `limit` bytes as text.
+pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::input(path, e.to_string()))?;
+    if meta.is_dir() {
+        return Err(Error::input(path, "is a directory, expected a file"));
+    }
+    if meta.len() > limit {
+        return Err(Error::input(
+            path,
+            format!("file is {} bytes, over the {limit}-byte limit", meta.len()),
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::input(path, e.to_string()))?;
+    String::from_utf8(bytes).map_err(|_| Error::input(path, "not UTF-8 text"))
+}
+
+fn read_json(path: &Path) -> Result<Value, Error> {
+    let text = read_capped(path, MAX_INPUT_BYTES)?;
+    serde_json::from_str(&text).map_err(|e| Error::input(path, format!("invalid JSON: {e}")))
+}
+
+/// Guesses the format of a parsed JSON document.
+fn guess(value: &Value) -> Option<Format> {
+    match value {
+        Value::Object(map) => match map.get("format").and_then(Value::as_str) {
+            Some(OWN_FORMAT) => Some(Format::G2opose),
+            Some("h36m-sh-detections-v1") => Some(Format::H36m),
+            _ if map.contains_key("people") => Some(Format::Openpose),
+            _ if map.get("frames").is_some_and(Value::is_array) => Some(Format::Mediapipe),
+            _ => None,
+        },
+        Value::Array(items) => match items.iter().find(|v| !v.is_null()) {
+            Some(Value::Object(m)) if m.contains_key("image_id") && m.contains_key("keypoints") => {
+                Some(Format::Coco)
+            }
+            Some(Value::Array(_) | Value::Object(_)) => Some(Format::Mediapipe),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// Reads `path` in `format`, or in the format guessed from its content.
+pub(crate) fn read(
+    path: &Path,
+    format: Option<Format>,
+    image_size: Option<(u32, u32)>,
+) -> Result<Input, Error> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::input(path, e.to_string()))?;
+    let mut notes = Vec::new();
+    let input = if meta.is_dir() {
+        if format.is_some_and(|f| f != Format::Openpose) {
+            return Err(Error::input(
+                path,
+                "is a directory; only --format openpose reads directories",
+            ));
+        }
+        if format.is_none() {
+            notes.push("format: guessed openpose (a directory)".to_string());
+        }
+        read_openpose_dir(path)?
+    } else {
+        from_value(path, &read_json(path)?, format, image_size, &mut notes)?
+    };
+    finish(path, notes, input)
+}
+
+/// Puts the reading notes before the reader's own, and refuses an empty input.
+fn finish(path: &Path, mut notes: Vec<String>, mut input: Input) -> Result<Input, Error> {
+    notes.append(&mut input.notes);
+    input.notes = notes;
+    if input.frames.is_empty() {
+        return Err(Error::input(path, "no frames"));
+    }
+    Ok(input)
+}
+
+/// Reads a JSON document from standard input (at most [`MAX_INPUT_BYTES`]).
+pub(crate) fn read_stdin(
+    format: Option<Format>,
+    image_size: Option<(u32, u32)>,
+) -> Result<Input, Error> {
+    use std::io::Read;
+    let path = Path::new("<stdin>");
+    let mut bytes = Vec::new();
+    std::io::stdin()
+        .take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::input(path, e.to_string()))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(Error::input(path, format!("over the {MAX_INPUT_BYTES}-byte limit")));
+    }
+    let value = serde_json::from_slice(&bytes)
+        .map_err(|e| Error::input(path, format!("invalid JSON: {e}")))?;
+    let mut notes = Vec::new();
+    let input = from_value(path, &value, format, image_size, &mut notes)?;
+    finish(path, notes, input)
+}
+
+/// Reads a parsed document in `format`, or the guessed one (noted).
+pub(crate) fn from_value(
+    path: &Path,
+    value: &Value,
+    format: Option<Format>,
+    image_size: Option<(u32, u32)>,
+    notes: &mut Vec<String>,
+) -> Result<Input, Error> {
+    let format = match format {
+        Some(f) => f,
+        None => {
+            let f = guess(value).ok_or_else(|| {
+                Error::input(path, "cannot tell the format from the content; give --format")
+            })?;
+            notes.push(format!("format: guessed {} from the content", f.name()));
+            f
+        }
+    };
+    match format {
+        Format::Openpose => read_openpose_files(path, &[(path.to_path_buf(), value.clone())]),
+        Format::Coco => read_coco(path, value),
+        Format::Mediapipe => read_mediapipe(path, value, image_size),
+        Format::H36m => read_h36m(path, value),
+        Format::G2opose => read_own(path, value),
+    }
+}
+
+/// Frames of raw keypoints of one layout, `None` where nobody was seen.
+struct Raw {
+    layout: InputLayout,
+    frames: Vec<Option<Vec<RawKeypoint>>>,
+}
+
+impl Raw {
+    fn into_input(self, path: &Path, format: Format, names: Vec<String>) -> Result<Input, Error> {
+        let frames = self
+            .frames
+            .iter()
+            .enumerate()
+            .map(|(i, f)| match f {
+                None => Ok(Pose2::default()),
+                Some(k) => self
+                    .layout
+                    .to_pose2(k)
+                    .map_err(|e| Error::input(path, format!("frame {i}: {e}"))),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Input {
+            path: path.to_path_buf(),
+            format,
+            layout: self.layout,
+            frames,
+            frame_names: names,
+            image_size: None,
+            camera: None,
+            fps: None,
+            notes: Vec::new(),
+        })
+    }
+}
+
+fn number(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+/// Keypoints from a flat `[x, y, c, x, y, c, ...]` list.
+fn triples(values: &[Value], what: &str) -> Result<Vec<RawKeypoint>, String> {
+    if !values.len().is_multiple_of(3) {
+        return Err(format!(
+            "{what}: {} numbers is not a whole number of (x, y, confidence) triples",
+            values.len()
+        ));
+    }
+    values
+        .chunks(3)
+        .enumerate()
+        .map(|(i, c)| {
+            let n: Option<Vec<f64>> = c.iter().map(number).collect();
+            let n =
+                n.ok_or_else(|| format!("{what}: keypoint {i} has a value that is not a number"))?;
+            keypoint(n[0], n[1], n[2]).map_err(|e| format!("{what}: keypoint {i} {e}"))
+        })
+        .collect()
+}
+
+/// A checked raw keypoint: coordinates of a present keypoint must be finite.
+fn keypoint(x: f64, y: f64, confidence: f64) -> Result<RawKeypoint, String> {
+    if !confidence.is_finite() {
+        return Err("has a non-finite confidence".to_string());
+    }
+    if confidence > 0.0 && !(x.is_finite() && y.is_finite()) {
+        return Err("has a non-finite coordinate".to_string());
+    }
+    if confidence > 0.0 && (x.abs() > MAX_PIXEL || y.abs() > MAX_PIXEL) {
+        return Err(format!("has a coordinate beyond {MAX_PIXEL:e} pixels"));
+    }
+    Ok(RawKeypoint { x, y, confidence: confidence.max(0.0) })
+}
+
+fn layout_for_count(
+    count: usize,
+    allowed: &[Layout],
+    path: &Path,
+    what: &str,
+) -> Result<InputLayout, Error> {
+    allowed
+        .iter()
+        .find(|l| l.keypoint_count() == count)
+        .map(|l| InputLayout::Layout(*l))
+        .ok_or_else(|| {
+            let expected: Vec<String> =
+                allowed.iter().map(|l| format!("{} ({})", l.keypoint_count(), l.name())).collect();
+            Error::input(
+                path,
+                format!("{what}: {count} keypoints, expected {}", expected.join(" or ")),
+            )
+        })
+}
+
+fn read_openpose_dir(dir: &Path) -> Result<Input, Error> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::input(dir, e.to_string()))?;
+    let mut files = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| Error::input(dir, e.to_string()))?;
+        let p = entry.path();
+        if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) && p.is_file() {
+            files.push(p);
+            if files.len() > MAX_FRAMES {
+                return Err(Error::input(dir, format!("more than {MAX_FRAMES} files")));
+            }
+        }
+    }
+    if files.is_empty() {
+        return Err(Error::input(dir, "no .json files in the directory"));
+    }
+    // OpenPose numbers its files with zero padding, so name order is frame order.
+    files.sort();
+    let docs =
+        files.into_iter().map(|p| read_json(&p).map(|v| (p, v))).collect::<Result<Vec<_>, _>>()?;
+    read_openpose_files(dir, &docs)
+}
+
+/// OpenPose documents, one per frame: `{"people": [{"pose_keypoints_2d": [...]}]}`.
+fn read_openpose_files(path: &Path, docs: &[(PathBuf, Value)]) -> Result<Input, Error> {
+    const ALLOWED: [Layout; 2] = [Layout::OpenPoseBody25, Layout::OpenPoseCoco18];
+    let mut layout = None;
+    let mut frames = Vec::with_capacity(docs.len());
+    let mut names = Vec::with_capacity(docs.len());
+    let mut crowded = 0;
+    for (file, doc) in docs {
+        let people = doc
+            .get("people")
+            .and_then(Value::as_array)
+            .ok_or_else(|| Error::input(file, "no \"people\" list: not an OpenPose file"))?;
+        let mut best: Option<(f64, Vec<RawKeypoint>)> = None;
+        for (i, person) in people.iter().enumerate() {
+            let values =
+                person.get("pose_keypoints_2d").and_then(Value::as_array).ok_or_else(|| {
+                    Error::input(file, format!("person {i} has no \"pose_keypoints_2d\" list"))
+                })?;
+            if values.is_empty() {
+                continue;
+            }
+            let k = triples(values, &format!("person {i}")).map_err(|e| Error::input(file, e))?;
+            let l = layout_for_count(k.len(), &ALLOWED, file, &format!("person {i}"))?;
+            if *layout.get_or_insert(l) != l {
+                return Err(Error::input(
+                    file,
+                    format!(
+                        "{} keypoints, but earlier frames have {}",
+                        k.len(),
+                        layout.map_or(0, InputLayout::count)
+                    ),
+                ));
+            }
+            let score: f64 = k.iter().map(|k| k.confidence).sum();
+            if best.as_ref().is_none_or(|(s, _)| score > *s) {
+                best = Some((score, k));
+            }
+        }
+        if people.len() > 1 {
+            crowded += 1;
+        }
+        frames.push(best.map(|(_, k)| k));
+        names.push(file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()));
+    }
+    let layout = layout.ok_or_else(|| Error::input(path, "no person in any frame"))?;
+    let mut input = Raw { layout, frames }.into_input(path, Format::Openpose, names)?;
+    if crowded > 0 {
+        input.notes.push(format!(
+            "{crowded} frame(s) show several people: took the one with the highest total confidence"
+        ));
+    }
+    Ok(input)
+}
+
+/// COCO keypoint results: `[{"image_id", "keypoints": [51 numbers], "score", "track_id"?}]`.
+fn read_coco(path: &Path, value: &Value) -> Result<Input, Error> {
+    const ALLOWED: [Layout; 2] = [Layout::Coco17, Layout::Halpe26];
+    let items =
+        value.as_array().ok_or_else(|| Error::input(path, "expected a JSON list of detections"))?;
+    struct Det {
+        image: String,
+        numeric: Option<u64>,
+        score: f64,
+        track: Option<i64>,
+        keypoints: Vec<RawKeypoint>,
+    }
+    let mut dets = Vec::with_capacity(items.len());
+    let mut layout = None;
+    for (i, item) in items.iter().enumerate() {
+        let what = format!("detection {i}");
+        let image = item
+            .get("image_id")
+            .ok_or_else(|| Error::input(path, format!("{what} has no image_id")))?;
+        let (image, numeric) = match image {
+            Value::Number(n) => (n.to_string(), n.as_u64()),
+            Value::String(s) => (s.clone(), None),
+            _ => {
+                return Err(Error::input(
+                    path,
+                    format!("{what}: image_id is neither a number nor a string"),
+                ));
+            }
+        };
+        let values = item
+            .get("keypoints")
+            .and_then(Value::as_array)
+            .ok_or_else(|| Error::input(path, format!("{what} has no \"keypoints\" list")))?;
+        let keypoints = triples(values, &what).map_err(|e| Error::input(path, e))?;
+        let l = layout_for_count(keypoints.len(), &ALLOWED, path, &what)?;
+        if *layout.get_or_insert(l) != l {
+            return Err(Error::input(
+                path,
+                format!(
+                    "{what} has {} keypoints, unlike the detections before it",
+                    keypoints.len()
+                ),
+            ));
+        }
+        let score = match item.get("score") {
+            None => keypoints.iter().map(|k| k.confidence).sum::<f64>() / keypoints.len() as f64,
+            Some(s) => number(s).filter(|s| s.is_finite()).ok_or_else(|| {
+                Error::input(path, format!("{what}: score is not a finite number"))
+            })?,
+        };
+        let track = item.get("track_id").or_else(|| item.get("idx")).and_then(Value::as_i64);
+        dets.push(Det { image, numeric, score, track, keypoints });
+    }
+    let layout = layout.ok_or_else(|| Error::input(path, "no detections"))?;
+    // Frames in image order: numerically when every id is a number.
+    let numeric = dets.iter().all(|d| d.numeric.is_some());
+    dets.sort_by(|a, b| if numeric { a.numeric.cmp(&b.numeric) } else { a.image.cmp(&b.image) });
+    let mut notes = Vec::new();
+    // With track ids, follow the track seen in the most images.
+    let track = {
+        let mut tracks: Vec<i64> = dets.iter().filter_map(|d| d.track).collect();
+        tracks.sort_unstable();
+        let mut best: Option<(usize, i64)> = None;
+        for chunk in tracks.chunk_by(|a, b| a == b) {
+            if best.is_none_or(|(n, _)| chunk.len() > n) {
+                best = Some((chunk.len(), chunk[0]));
+            }
+        }
+        best.map(|(_, t)| t)
+    };
+    let mut crowded = 0;
+    let mut frames = Vec::new();
+    let mut names = Vec::new();
+    for group in dets.chunk_by(|a, b| a.image == b.image) {
+        if group.len() > 1 {
+            crowded += 1;
+        }
+        let best = group
+            .iter()
+            .filter(|d| track.is_none() || d.track == track)
+            .max_by(|a, b| a.score.total_cmp(&b.score));
+        frames.push(best.map(|d| d.keypoints.clone()));
+        names.push(group[0].image.clone());
+    }
+    if let Some(t) = track {
+        let seen = frames.iter().filter(|f| f.is_some()).count();
+        notes.push(format!("followed track_id {t}, seen in {seen} of {} images", frames.len()));
+    } else if crowded > 0 {
+        notes.push(format!(
+            "{crowded} image(s) have several people: took the highest score in each"
+        ));
+    }
+    let mut input = Raw { layout, frames }.into_input(path, Format::Coco, names)?;
+    input.notes = notes;
+    Ok(input)
+}
+
+/// MediaPipe Pose landmarks.
+///
+/// The document is a list of frames or `{"image_size": [w, h], "frames": [...]}`;
+/// a frame is a list of 33 landmarks, or `{"landmarks": [...]}` (also
+/// `pose_landmarks`), or `null` / `[]` when nobody was seen. A landmark is
+/// `{"x", "y", "z"?, "visibility"?}` or `[x, y, z?, visibility?]`. Coordinates
+/// are normalized (MediaPipe's default) when every one lies in `[-1, 2]`, and
+/// then need the image size.
+fn read_mediapipe(
+    path: &Path,
+    value: &Value,
+    image_size: Option<(u32, u32)>,
+) -> Result<Input, Error> {
+    let (frames_value, file_size) = match value {
+        Value::Array(a) => (a.as_slice(), None),
+        Value::Object(m) => (
+            m.get("frames")
+                .and_then(Value::as_array)
+                .map(Vec::as_slice)
+                .ok_or_else(|| Error::input(path, "expected a \"frames\" list"))?,
+            m.get("image_size").map(|s| image_size_of(path, s)).transpose()?,
+        ),
+        _ => return Err(Error::input(path, "expected a list of frames")),
+    };
+    let mut frames = Vec::with_capacity(frames_value.len());
+    for (i, f) in frames_value.iter().enumerate() {
+        let landmarks = match f {
+            Value::Null => None,
+            Value::Array(a) => Some(a),
+            Value::Object(m) => match m.get("landmarks").or_else(|| m.get("pose_landmarks")) {
+                Some(Value::Array(a)) => Some(a),
+                Some(Value::Null) | None => None,
+                Some(_) => {
+                    return Err(Error::input(path, format!("frame {i}: landmarks are not a list")));
+                }
+            },
+            _ => {
+                return Err(Error::input(path, format!("frame {i}: expected a list of landmarks")));
+            }
+        };
+        let Some(landmarks) = landmarks.filter(|l| !l.is_empty()) else {
+            frames.push(None);
+            continue;
+        };
+        if landmarks.len() != 33 {
+            return Err(Error::input(
+                path,
+                format!("frame {i}: {} landmarks, expected 33 (MediaPipe Pose)", landmarks.len()),
+            ));
+        }
+        let k = landmarks
+            .iter()
+            .enumerate()
+            .map(|(j, l)| {
+                let get = |key: &str, index: usize| match l {
+                    Value::Object(m) => m.get(key).map(number),
+                    Value::Array(a) => a.get(index).map(number),
+                    _ => Some(None),
+                };
+                let x = get("x", 0).flatten();
+                let y = get("y", 1).flatten();
+                let (Some(x), Some(y)) = (x, y) else {
+                    return Err(Error::input(
+                        path,
+                        format!("frame {i}: landmark {j} has no numeric x and y"),
+                    ));
+                };
+                let visibility = match get("visibility", 3) {
+                    None => 1.0,
+                    Some(Some(v)) => v,
+                    Some(None) => {
+                        return Err(Error::input(
+                            path,
+                            format!("frame {i}: landmark {j}: visibility is not a number"),
+                        ));
+                    }
+                };
+                keypoint(x, y, visibility)
+                    .map_err(|e| Error::input(path, format!("frame {i}: landmark {j} {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        frames.push(Some(k));
+    }
+    let normalized = frames
+        .iter()
+        .flatten()
+        .flatten()
+        .filter(|k| k.confidence > 0.0)
+        .all(|k| (-1.0..=2.0).contains(&k.x) && (-1.0..=2.0).contains(&k.y));
+    let size = image_size.or(file_size);
+    let mut notes = Vec::new();
+    if normalized {
+        let (w, h) = size.ok_or_else(|| {
+            Error::input(
+                path,
+                "landmarks are normalized (0-1); give --image-size WxH to turn them into pixels",
+            )
+        })?;
+        for k in frames.iter_mut().flatten().flatten() {
+            k.x *= f64::from(w);
+            k.y *= f64::from(h);
+        }
+        notes.push(format!("landmarks are normalized: scaled to {w}x{h} pixels"));
+    }
+    let mut input = Raw { layout: InputLayout::Layout(Layout::MediaPipe33), frames }.into_input(
+        path,
+        Format::Mediapipe,
+        Vec::new(),
+    )?;
+    input.image_size = size;
+    input.notes = notes;
+    Ok(input)
+}
+
+fn image_size_of(path: &Path, v: &Value) -> Result<(u32, u32), Error> {
+    let bad = || Error::input(path, "image_size must be [width, height], positive whole pixels");
+    let a = v.as_array().filter(|a| a.len() == 2).ok_or_else(bad)?;
+    let dim = |v: &Value| {
+        v.as_u64().and_then(|n| u32::try_from(n).ok()).filter(|&n| n > 0).ok_or_else(bad)
+    };
+    Ok((dim(&a[0])?, dim(&a[1])?))
+}
+
+fn fps_of(path: &Path, v: Option<&Value>) -> Result<Option<f64>, Error> {
+    v.map(|v| {
+        number(v)
+            .filter(|f| f.is_finite() && *f > 0.0)
+            .ok_or_else(|| Error::input(path, "fps must be a positive number"))
+    })
+    .transpose()
+}
+
+/// A Human3.6M Stacked Hourglass detection file. Its camera comes from the
+/// dataset's `cameras.json` two levels up, when it is there.
+fn read_h36m(path: &Path, value: &Value) -> Result<Input, Error> {
+    let rows = value.get("keypoints_px").and_then(Value::as_array).ok_or_else(|| {
+        Error::input(path, "no \"keypoints_px\" list: not an h36m-sh-detections-v1 file")
+    })?;
+    let mut frames = Vec::with_capacity(rows.len());
+    for (i, row) in rows.iter().enumerate() {
+        let row =
+            row.as_array().ok_or_else(|| Error::input(path, format!("row {i} is not a list")))?;
+        if row.len() != 32 {
+            return Err(Error::input(
+                path,
+                format!("row {i} has {} numbers, expected 32 (16 joints x 2)", row.len()),
+            ));
+        }
+        let k = row
+            .chunks(2)
+            .enumerate()
+            .map(|(j, c)| match (number(&c[0]), number(&c[1])) {
+                (Some(x), Some(y)) => {
+                    keypoint(x, y, 1.0).map_err(|e| format!("row {i}: joint {j} {e}"))
+                }
+                _ => Err(format!("row {i}: joint {j} is not a number")),
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| Error::input(path, e))?;
+        frames.push(Some(k));
+    }
+    let mut input = Raw { layout: InputLayout::Layout(Layout::StackedHourglass16), frames }
+        .into_input(path, Format::H36m, Vec::new())?;
+    input.image_size = value.get("image_size").map(|s| image_size_of(path, s)).transpose()?;
+    input.fps = fps_of(path, value.get("fps"))?;
+    let subject = value.get("subject").and_then(Value::as_str);
+    let camera_id = value.get("camera_id").and_then(Value::as_str);
+    let root = path.parent().and_then(Path::parent);
+    if let (Some(subject), Some(id), Some(root)) = (subject, camera_id, root)
+        && root.join("cameras.json").is_file()
+    {
+        let dataset = eval::h36m::Dataset::open(root)
+            .map_err(|e| Error::input(&root.join("cameras.json"), e.to_string()))?;
+        let cameras = dataset
+            .cameras(subject)
+            .map_err(|e| Error::input(&root.join("cameras.json"), e.to_string()))?;
+        if let Some(c) = cameras.into_iter().find(|c| c.id == id) {
+            input.camera = Some(c.camera);
+            input.notes.push(format!(
+                "camera {id} of {subject} from {}",
+                root.join("cameras.json").display()
+            ));
+        }
+    }
+    Ok(input)
+}
+
+/// The project's own format:
+///
+/// ```json
+/// {"format": "g2opose-keypoints-v1", "layout": "coco17", "image_size": [1920, 1080],
+///  "fps": 30, "camera": {"fx": ..., ...}, "frames": [[[x, y, c], ...], null, ...]}
+/// ```
+///
+/// `layout` is one of `g2opose15 coco17 body25 coco18 mediapipe33 halpe26 h36m17
+/// sh16`; `image_size`, `fps` and `camera` are optional; a `null` frame saw nobody.
+fn read_own(path: &Path, value: &Value) -> Result<Input, Error> {
+    if value.get("format").and_then(Value::as_str) != Some(OWN_FORMAT) {
+        return Err(Error::input(path, format!("\"format\" must be \"{OWN_FORMAT}\"")));
+    }
+    let tag = value
+        .get("layout")
+        .and_then(Value::as_str)
+        .ok_or_else(|| Error::input(path, "no \"layout\""))?;
+    let layout = InputLayout::from_tag(tag).ok_or_else(|| {
+        let names: Vec<&str> = InputLayout::NAMED.iter().map(|(n, _)| *n).collect();
+        Error::input(path, format!("unknown layout {tag:?}; expected one of {}", names.join(", ")))
+    })?;
+    let list = value
+        .get("frames")
+        .and_then(Value::as_array)
+        .ok_or_else(|| Error::input(path, "no \"frames\" list"))?;
+    let mut frames = Vec::with_capacity(list.len());
+    for (i, f) in list.iter().enumerate() {
+        match f {
+            Value::Null => frames.push(None),
+            Value::Array(points) => {
+                if points.len() != layout.count() {
+                    return Err(Error::input(
+                        path,
+                        format!(
+                            "frame {i}: {} keypoints, expected {} ({})",
+                            points.len(),
+                            layout.count(),
+                            layout.name()
+                        ),
+                    ));
+                }
+                let k = points
+                    .iter()
+                    .enumerate()
+                    .map(|(j, p)| {
+                        let n: Option<Vec<f64>> = p
+                            .as_array()
+                            .filter(|a| a.len() == 3)
+                            .and_then(|a| a.iter().map(number).collect());
+                        let n = n.ok_or_else(|| {
+                            format!("frame {i}: keypoint {j} is not [x, y, confidence]")
+                        })?;
+                        keypoint(n[0], n[1], n[2])
+                            .map_err(|e| format!("frame {i}: keypoint {j} {e}"))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| Error::input(path, e))?;
+                frames.push(Some(k));
+            }
+            _ => {
+                return Err(Error::input(
+                    path,
+                    format!("frame {i}: expected a list of keypoints or null"),
+                ));
+            }
+        }
+    }
+    let mut input = Raw { layout, frames }.into_input(path, Format::G2opose, Vec::new())?;
+    input.image_size = value.get("image_size").map(|s| image_size_of(path, s)).transpose()?;
+    input.fps = fps_of(path, value.get("fps"))?;
+    if let Some(c) = value.get("camera").filter(|c| !c.is_null()) {
+        let file: CameraFile = serde_json::from_value(c.clone())
+            .map_err(|e| Error::input(path, format!("camera: {e}")))?;
+        input.camera = Some(file.to_camera(path)?);
+    }
+    Ok(input)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn own_doc() -> String {
+        let frame: Vec<String> =
+            (0..15).map(|j| format!("[{}, {}, 0.9]", 400 + 10 * j, 300 + 20 * j)).collect();
+        format!(
+            "{{\"format\": \"{OWN_FORMAT}\", \"layout\": \"g2opose15\", \"image_size\": [1000, 800], \"frames\": [[{}], null]}}",
+            frame.join(", ")
+        )
+    }
+
+    fn parse_any(text: &str) -> Result<Input, Error> {
+        let path = Path::new("fuzz.json");
+        let value: Value =
+            serde_json::from_str(text).map_err(|e| Error::input(path, e.to_string()))?;
+        let mut notes = Vec::new();
+        // Every reader, whatever the document.
+        for f in [Format::Openpose, Format::Coco, Format::Mediapipe, Format::H36m, Format::G2opose]
+        {
+            let _ = from_value(path, &value, Some(f), Some((640, 480)), &mut notes);
+        }
+        from_value(path, &value, None, None, &mut notes)
+    }
+
+    #[test]
+    fn the_own_format_reads_back() {
+        let input = parse_any(&own_doc()).unwrap();
+        assert_eq!(input.format, Format::G2opose);
+        assert_eq!(input.frames.len(), 2);
+        assert_eq!(input.frames[0].detected(), 15);
+        assert_eq!(input.frames[1].detected(), 0);
+        assert_eq!(input.image_size, Some((1000, 800)));
+        assert_eq!(input.frames[0].get(Joint::Neck).unwrap().pixel(), Point2::new(410.0, 320.0));
+    }
+
+    #[test]
+    fn formats_are_guessed_from_content() {
+        let cases = [
+            (r#"{"people": []}"#, Some(Format::Openpose)),
+            (r#"[{"image_id": 1, "keypoints": []}]"#, Some(Format::Coco)),
+            (r#"[[{"x": 0.5, "y": 0.5}]]"#, Some(Format::Mediapipe)),
+            (r#"{"frames": []}"#, Some(Format::Mediapipe)),
+            (r#"{"format": "h36m-sh-detections-v1"}"#, Some(Format::H36m)),
+            (r#"{"format": "g2opose-keypoints-v1"}"#, Some(Format::G2opose)),
+            (r#"{"a": 1}"#, None),
+            ("3", None),
+        ];
+        for (text, want) in cases {
+            assert_eq!(guess(&serde_json::from_str(text).unwrap()), want, "{text}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Any text: Ok or a one-line Err naming the file, never a panic.
+        #[test]
+        fn any_text_is_read_or_refused(text in "\\PC{0,200}") {
+            if let Err(e) = parse_any(&text) {
+                let e = e.to_string();
+                prop_assert!(e.starts_with("fuzz.json: ") && !e.contains('\n'), "{e}");
+            }
+        }
+
+        /// Valid documents with bytes changed, cut or repeated.
+        #[test]
+        fn mutated_documents_are_read_or_refused(
+            at in 0usize..400,
+            cut in 0usize..400,
+            byte in proptest::sample::select(b"0123456789-.e,[]{}\":nul ".to_vec()),
+        ) {
+            let doc = own_doc();
+            let mut bytes = doc.into_bytes();
+            let at = at % bytes.len();
+            bytes[at] = byte;
+            bytes.truncate(bytes.len() - cut % bytes.len());
+            if let Ok(text) = String::from_utf8(bytes)
+                && let Err(e) = parse_any(&text)
+            {
+                prop_assert!(!e.to_string().contains('\n'));
+            }
+        }
+
+        /// Documents of the right shape with arbitrary numbers: every
+        /// accepted keypoint is finite and within the pixel limit.
+        #[test]
+        fn accepted_numbers_are_sane(values in proptest::collection::vec(proptest::num::f64::ANY, 45)) {
+            let frame: Vec<String> = values.chunks(3).map(|c| format!("[{:e}, {:e}, {:e}]", c[0], c[1], c[2])).collect();
+            let text = format!("{{\"format\": \"{OWN_FORMAT}\", \"layout\": \"g2opose15\", \"frames\": [[{}]]}}", frame.join(","));
+            if let Ok(input) = parse_any(&text) {
+                for k in input.frames[0].joints.iter().flatten() {
+                    prop_assert!(k.pixel().x.abs() <= MAX_PIXEL && k.pixel().y.abs() <= MAX_PIXEL);
+                    prop_assert!(k.confidence().is_finite() && k.confidence() > 0.0);
+                }
+            }
+        }
+    }
+}

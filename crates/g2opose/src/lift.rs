@@ -1,0 +1,328 @@
+//! Lifting a read input, and the lifted file (`g2opose-lifted-v1`) that
+//! `render` reads back.
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::Instant;
+
+use camera::Camera;
+use nalgebra::Point2;
+use pipeline::{
+    Diagnostics, Lifter, Params, bone_lengths, lengths_for_height, recover_proportions,
+    spine_length_at_depth,
+};
+use serde::{Deserialize, Serialize};
+use skeleton::{Joint, Keypoint, NUM_BONES, NUM_JOINTS, Pose2, Pose3};
+
+use crate::camera_file::CameraFile;
+use crate::error::Error;
+use crate::input::Input;
+
+/// The format tag of lifted files.
+pub(crate) const LIFTED_FORMAT: &str = "g2opose-lifted-v1";
+
+/// A lifted sequence, as written to `.json` and read by `render`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct Lifted {
+    /// Always [`LIFTED_FORMAT`].
+    pub(crate) format: String,
+    /// Where the 2D came from.
+    pub(crate) input: InputInfo,
+    /// `"m"`.
+    pub(crate) units: String,
+    /// The axes of `joints_m`.
+    pub(crate) coordinate_frame: String,
+    /// How the metric scale was set.
+    pub(crate) scale: Scale,
+    /// The camera the 2D was lifted through (pixels refer to it).
+    pub(crate) camera: CameraFile,
+    /// Joint names, the order of every per-joint list.
+    pub(crate) joints: Vec<String>,
+    /// Each joint's parent index (`null` for the Waist, the root).
+    pub(crate) parents: Vec<Option<usize>>,
+    /// Where each joint was taken from in the input layout.
+    pub(crate) joint_sources: Vec<String>,
+    /// Bone `k` runs from `parents[k + 1]` to joint `k + 1`; metres, after scaling.
+    pub(crate) bone_lengths_m: Vec<f64>,
+    /// Frames per second, if the input said.
+    pub(crate) fps: Option<f64>,
+    /// Lifting speed on this run, frames per second (one thread, no I/O).
+    pub(crate) lifting_fps: f64,
+    /// The frames.
+    pub(crate) frames: Vec<LiftedFrame>,
+}
+
+/// Where the 2D came from.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct InputInfo {
+    /// The path given.
+    pub(crate) path: String,
+    /// The format read.
+    pub(crate) format: String,
+    /// The keypoint layout.
+    pub(crate) layout: String,
+}
+
+/// How the metric scale was set: 2D alone fixes a pose only up to scale.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct Scale {
+    /// `"supposed_depth"` (the Waist is placed about `value` metres from the
+    /// camera, the paper's `d_s`) or `"height"` (bone lengths of a person
+    /// `value` metres tall).
+    pub(crate) kind: String,
+    /// Metres.
+    pub(crate) value: f64,
+}
+
+/// One lifted frame.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct LiftedFrame {
+    /// Frame number in the input, from 0.
+    pub(crate) index: usize,
+    /// The input's name for the frame (file name, image id), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) name: Option<String>,
+    /// Too few joints: no pose.
+    pub(crate) gap: bool,
+    /// The 15 joints, metres in the camera frame; `null` for a gap.
+    pub(crate) joints_m: Option<Vec<[f64; 3]>>,
+    /// The input keypoints, pixels and confidence; `null` where not detected.
+    pub(crate) keypoints_px: Vec<Option<[f64; 3]>>,
+    /// What the lifter did.
+    pub(crate) diagnostics: FrameDiagnostics,
+}
+
+/// The lifter's diagnostics of a frame (pipeline::Diagnostics, flattened).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct FrameDiagnostics {
+    /// Solved (false for gaps and frames skipped by `interval`).
+    pub(crate) solved: bool,
+    /// Initialized afresh rather than warm-started.
+    pub(crate) reinitialized: bool,
+    /// Depth change since the first frame under the threshold `T`.
+    pub(crate) in_regime: bool,
+    /// Estimated depth change since the first frame, metres.
+    pub(crate) depth_change_m: f64,
+    /// Orientation score of Eq. 11 (positive: facing the camera).
+    pub(crate) orientation: f64,
+    /// Corrections made: any of `left_leg right_leg neck left_arm right_arm`.
+    pub(crate) corrections: Vec<String>,
+    /// Final costs of the leg and upper-body solves.
+    pub(crate) cost: [f64; 2],
+    /// LM iterations of the two solves.
+    pub(crate) iterations: [usize; 2],
+}
+
+impl FrameDiagnostics {
+    fn of(d: &Diagnostics) -> Self {
+        let c = &d.corrections;
+        let corrections = [
+            ("left_leg", c.left_leg),
+            ("right_leg", c.right_leg),
+            ("neck", c.neck),
+            ("left_arm", c.left_arm),
+            ("right_arm", c.right_arm),
+        ]
+        .iter()
+        .filter(|(_, c)| c.changed())
+        .map(|(n, _)| (*n).to_string())
+        .collect();
+        Self {
+            solved: d.solved,
+            reinitialized: d.reinitialized,
+            in_regime: d.in_regime,
+            depth_change_m: d.depth_change_m,
+            orientation: d.orientation,
+            corrections,
+            cost: [d.legs.cost, d.upper.cost],
+            iterations: [d.legs.iterations, d.upper.iterations],
+        }
+    }
+}
+
+impl LiftedFrame {
+    /// The lifted pose, if any.
+    pub(crate) fn pose(&self) -> Option<Pose3> {
+        let j = self.joints_m.as_ref().filter(|j| j.len() == NUM_JOINTS)?;
+        Some(Pose3 { positions_m: std::array::from_fn(|i| j[i].into()) })
+    }
+
+    /// The input keypoints as a 2D pose.
+    pub(crate) fn pose2(&self) -> Pose2 {
+        let mut p = Pose2::default();
+        for (slot, k) in p.joints.iter_mut().zip(&self.keypoints_px) {
+            *slot = k.and_then(|[u, v, c]| Keypoint::new(Point2::new(u, v), c));
+        }
+        p
+    }
+}
+
+/// How to lift.
+#[derive(Clone, Debug)]
+pub(crate) struct Options {
+    /// Algorithm parameters.
+    pub(crate) params: Params,
+    /// The person's height, metres, to set the scale.
+    pub(crate) height_m: Option<f64>,
+    /// Show a progress bar (when stderr is a terminal).
+    pub(crate) progress: bool,
+}
+
+/// Lifts `input` through `camera`.
+///
+/// Distorted pixels are undistorted first and lifted through the pinhole; a
+/// keypoint outside the lens model's invertible region is dropped (counted in
+/// `notes`).
+pub(crate) fn lift(
+    input: &Input,
+    camera: &Camera,
+    options: &Options,
+    notes: &mut Vec<String>,
+) -> Result<Lifted, Error> {
+    let pinhole = camera.without_distortion();
+    let mut dropped = 0usize;
+    let frames: Vec<Pose2> = input
+        .frames
+        .iter()
+        .map(|f| {
+            let mut out = *f;
+            if *camera.distortion() != camera::Distortion::None {
+                for k in out.joints.iter_mut() {
+                    if let Some(kp) = k {
+                        *k = camera
+                            .undistort_pixel(&kp.pixel())
+                            .ok()
+                            .and_then(|p| Keypoint::new(p, kp.confidence()));
+                        dropped += usize::from(k.is_none());
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    if dropped > 0 {
+        notes.push(format!(
+            "{dropped} keypoint(s) lie outside the lens model's invertible region: dropped"
+        ));
+    }
+    let params = &options.params;
+    let usable = frames.iter().filter(|f| f.detected() >= params.min_joints).count();
+    if usable == 0 {
+        return Err(Error::input(
+            &input.path,
+            format!("no frame has the {} joints needed to lift", params.min_joints),
+        ));
+    }
+    let bad = |e: pipeline::Error| Error::input(&input.path, e.to_string());
+    let proportions = recover_proportions(&[[frames.as_slice()]], params).map_err(bad)?;
+    let spine =
+        spine_length_at_depth(&frames, &pinhole, params.supposed_depth_m, params.spine_quantile)
+            .map_err(bad)?;
+    let lengths = bone_lengths(&proportions, spine);
+    let mut lifter = Lifter::new(pinhole, lengths, params.clone())
+        .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
+
+    let bar =
+        (options.progress && std::io::stderr().is_terminal() && frames.len() >= 2000).then(|| {
+            let bar = indicatif::ProgressBar::new(frames.len() as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "lifting {bar:40} {pos}/{len} frames {per_sec} {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar
+        });
+    let start = Instant::now();
+    let mut out = Vec::with_capacity(frames.len());
+    for (i, f) in frames.iter().enumerate() {
+        out.push(lifter.lift(f).map_err(|e| Error::input(&input.path, format!("frame {i}: {e}")))?);
+        if let Some(bar) = &bar
+            && i % 512 == 0
+        {
+            bar.set_position(i as u64);
+        }
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+
+    // Scale about the camera centre: the projection is unchanged.
+    let (scale, k) = match options.height_m {
+        Some(h) => {
+            let target = lengths_for_height(&proportions, h);
+            (Scale { kind: "height".into(), value: h }, target[0] / lengths[0])
+        }
+        None => (Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m }, 1.0),
+    };
+    let lifted_frames = out
+        .iter()
+        .zip(&input.frames)
+        .enumerate()
+        .map(|(index, (f, raw))| LiftedFrame {
+            index,
+            name: input.frame_names.get(index).cloned(),
+            gap: f.diagnostics.gap,
+            joints_m: f.pose.map(|p| p.positions_m.iter().map(|q| (q.coords * k).into()).collect()),
+            keypoints_px: raw
+                .joints
+                .iter()
+                .map(|k| k.map(|k| [k.pixel().x, k.pixel().y, k.confidence()]))
+                .collect(),
+            diagnostics: FrameDiagnostics::of(&f.diagnostics),
+        })
+        .collect();
+    Ok(Lifted {
+        format: LIFTED_FORMAT.into(),
+        input: InputInfo {
+            path: input.path.display().to_string(),
+            format: input.format.name().into(),
+            layout: input.layout.name().into(),
+        },
+        units: "m".into(),
+        coordinate_frame: "camera: x right, y down, z forward (depth), origin at the camera centre"
+            .into(),
+        scale,
+        camera: CameraFile::of(camera),
+        joints: Joint::ALL.iter().map(|j| j.name().to_string()).collect(),
+        parents: Joint::ALL.iter().map(|j| j.parent().map(Joint::index)).collect(),
+        joint_sources: Joint::ALL.iter().map(|&j| input.layout.describe(j)).collect(),
+        bone_lengths_m: lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
+        fps: input.fps,
+        lifting_fps: frames.len() as f64 / seconds.max(1e-9),
+        frames: lifted_frames,
+    })
+}
+
+impl Lifted {
+    /// Reads and checks a lifted file.
+    pub(crate) fn read(path: &Path) -> Result<(Lifted, Camera), Error> {
+        let text = crate::input::read_capped(path, crate::input::MAX_INPUT_BYTES)?;
+        let lifted: Lifted = serde_json::from_str(&text)
+            .map_err(|e| Error::input(path, format!("not a lifted file ({LIFTED_FORMAT}): {e}")))?;
+        if lifted.format != LIFTED_FORMAT {
+            return Err(Error::input(
+                path,
+                format!("format is {:?}, expected {LIFTED_FORMAT:?}", lifted.format),
+            ));
+        }
+        for f in &lifted.frames {
+            let finite = f.joints_m.iter().flatten().flatten().all(|v| v.is_finite());
+            if !finite
+                || f.joints_m.as_ref().is_some_and(|j| j.len() != NUM_JOINTS)
+                || f.keypoints_px.len() != NUM_JOINTS
+            {
+                return Err(Error::input(
+                    path,
+                    format!("frame {}: expected {NUM_JOINTS} finite joints", f.index),
+                ));
+            }
+        }
+        if lifted.bone_lengths_m.len() != NUM_BONES {
+            return Err(Error::input(path, format!("expected {NUM_BONES} bone lengths")));
+        }
+        let camera = lifted.camera.to_camera(path)?;
+        Ok((lifted, camera))
+    }
+}

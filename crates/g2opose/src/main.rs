@@ -1,0 +1,293 @@
+//! `g2opose`: 2D human keypoints and a camera in, 3D poses out.
+//!
+//! The command owns the terminal: results go to stdout or files, notes and
+//! errors to stderr, one line each. Every error names the file and the
+//! problem and exits with code 1 (2 for a wrong command line); nothing panics.
+
+mod camera_file;
+mod demo;
+mod error;
+mod input;
+mod lift;
+mod output;
+mod render;
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::error::Error;
+use crate::input::Format;
+
+const AFTER_HELP: &str = "\
+Examples:
+  g2opose demo
+  g2opose lift --input openpose_json/ --image-size 1920x1080 --output poses.json
+  g2opose lift --input results.json --format coco --camera camera.ron --output poses.bvh
+  g2opose render --input poses.json --frame 120 --output frame120.png
+
+The evaluation on Human3.6M is `cargo xtask eval` in the source tree (docs/results.md).
+Formats and files: docs/cli.md.";
+
+/// Lift 2D human keypoints (OpenPose, COCO/MMPose/YOLO-pose, MediaPipe, Human3.6M)
+/// to 3D joints by graph optimization (G2O-Pose), on the CPU, without training.
+#[derive(Debug, Parser)]
+#[command(name = "g2opose", version, after_help = AFTER_HELP)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Lift a 2D keypoint sequence to 3D.
+    #[command(after_help = "Examples:
+  g2opose lift --input openpose_json/ --image-size 1920x1080 --output poses.json
+  g2opose lift --input results.json --camera camera.ron --height 1.75 --output poses.bvh
+  cat frames.json | g2opose lift --input - --image-size 1280x720 --to csv > poses.csv")]
+    Lift(LiftArgs),
+    /// Draw a lifted frame: the 2D input, the 3D from the camera and from the side.
+    #[command(after_help = "Examples:
+  g2opose render --input poses.json --output first.svg
+  g2opose render --input poses.json --every 50 --output frames/pose.png   (frames/pose-000050.png, ...)")]
+    Render(RenderArgs),
+    /// Lift the embedded demo sequence, print its accuracy and speed, and draw it.
+    Demo(DemoArgs),
+}
+
+#[derive(Debug, Args)]
+struct LiftArgs {
+    /// The 2D keypoints: a file, an OpenPose directory, or `-` for stdin.
+    #[arg(long, short)]
+    input: PathBuf,
+    /// The input format; guessed from the content when absent.
+    #[arg(long, short, value_enum)]
+    format: Option<Format>,
+    /// The camera (RON, or JSON by extension): fx, fy, cx, cy, width, height, distortion.
+    #[arg(long, short)]
+    camera: Option<PathBuf>,
+    /// The image size, WIDTHxHEIGHT: for a default camera (60 degree field of view)
+    /// and for normalized MediaPipe landmarks.
+    #[arg(long, value_parser = camera_file::parse_image_size)]
+    image_size: Option<(u32, u32)>,
+    /// Output file: .json, .csv or .bvh. Standard output (JSON unless --to) when absent.
+    #[arg(long, short)]
+    output: Option<PathBuf>,
+    /// The format written to standard output.
+    #[arg(long, value_enum, conflicts_with = "output")]
+    to: Option<StdoutKind>,
+    /// Algorithm parameters (RON, pipeline::Params; see docs/pipeline.md).
+    #[arg(long, short)]
+    params: Option<PathBuf>,
+    /// The person's height in metres: sets the metric scale. Without it the Waist is
+    /// placed about `supposed_depth_m` (5 m) from the camera.
+    #[arg(long)]
+    height: Option<f64>,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum StdoutKind {
+    Json,
+    Csv,
+    Bvh,
+}
+
+#[derive(Debug, Args)]
+struct RenderArgs {
+    /// A lifted file written by `g2opose lift --output X.json`.
+    #[arg(long, short)]
+    input: PathBuf,
+    /// The frame to draw (default: the first with a pose).
+    #[arg(long, conflicts_with = "every")]
+    frame: Option<usize>,
+    /// Draw every K-th frame, one file each, numbered after the output's stem.
+    #[arg(long)]
+    every: Option<usize>,
+    /// The picture: .svg or .png.
+    #[arg(long, short)]
+    output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct DemoArgs {
+    /// Where to write the picture (.svg or .png).
+    #[arg(long, short, default_value = "g2opose-demo.svg")]
+    output: PathBuf,
+}
+
+fn main() -> ExitCode {
+    // The last line of defence: a bug must still end in one line, not a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let at =
+            info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        eprintln!("g2opose: internal error{at}; please report it");
+    }));
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // clap's message, on one line like every other error.
+            let text = e.render().to_string();
+            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid arguments");
+            eprintln!("g2opose: error: {} (see --help)", line.trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+    };
+    let result = match cli.command {
+        Command::Lift(a) => run_lift(&a),
+        Command::Render(a) => run_render(&a),
+        Command::Demo(a) => demo::run(&a.output),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("g2opose: error: {e}");
+            ExitCode::from(if matches!(e, Error::Usage(_)) { 2 } else { 1 })
+        }
+    }
+}
+
+/// A note (or, for text starting with `warning:`, a warning) on stderr.
+fn note(quiet: bool, text: &str) {
+    if !quiet {
+        if text.starts_with("warning:") {
+            eprintln!("g2opose: {text}");
+        } else {
+            eprintln!("g2opose: note: {text}");
+        }
+    }
+}
+
+fn read_params(path: Option<&Path>) -> Result<pipeline::Params, Error> {
+    match path {
+        None => Ok(pipeline::Params::default()),
+        Some(p) => {
+            let text = input::read_capped(p, 1 << 20)?;
+            pipeline::Params::from_ron(&text).map_err(|e| Error::input(p, e.to_string()))
+        }
+    }
+}
+
+fn run_lift(a: &LiftArgs) -> Result<(), Error> {
+    let params = read_params(a.params.as_deref())?;
+    if let Some(h) = a.height
+        && !(h.is_finite() && (0.3..=3.0).contains(&h))
+    {
+        return Err(Error::Usage(format!("--height {h}: expected metres between 0.3 and 3")));
+    }
+    // Check the output before the work, so a typo does not cost a long run.
+    let kind = match (&a.output, a.to) {
+        (Some(p), _) => output::Kind::of(p)?,
+        (None, Some(StdoutKind::Csv)) => output::Kind::Csv,
+        (None, Some(StdoutKind::Bvh)) => output::Kind::Bvh,
+        (None, _) => output::Kind::Json,
+    };
+    let input = if a.input.as_os_str() == "-" {
+        input::read_stdin(a.format, a.image_size)?
+    } else {
+        input::read(&a.input, a.format, a.image_size)?
+    };
+    for n in &input.notes {
+        note(a.quiet, n);
+    }
+    let camera = match (&a.camera, &input.camera, a.image_size.or(input.image_size)) {
+        (Some(path), _, _) => camera_file::read(path)?,
+        (None, Some(c), _) => *c,
+        (None, None, Some((w, h))) => {
+            let c = camera_file::default_for(w, h)?;
+            note(
+                a.quiet,
+                &format!(
+                    "warning: no --camera: assuming a pinhole with a {}° horizontal field of view for {w}x{h} (fx = fy = {:.1} px); give --camera for calibrated results",
+                    camera::DEFAULT_HORIZONTAL_FOV_DEG,
+                    c.intrinsics().fx()
+                ),
+            );
+            c
+        }
+        (None, None, None) => {
+            return Err(Error::Usage(format!(
+                "{}: no camera: give --camera CAMERA.ron or --image-size WIDTHxHEIGHT",
+                a.input.display()
+            )));
+        }
+    };
+    let options = lift::Options { params, height_m: a.height, progress: !a.quiet };
+    let mut notes = Vec::new();
+    let lifted = lift::lift(&input, &camera, &options, &mut notes)?;
+    for n in &notes {
+        note(a.quiet, n);
+    }
+    let gaps = lifted.frames.iter().filter(|f| f.gap).count();
+    let text = output::render(&lifted, kind)?;
+    match &a.output {
+        Some(p) => output::write_atomic(p, text.as_bytes())?,
+        None => {
+            let mut out = std::io::stdout().lock();
+            // A closed pipe (`| head`) is not an error worth a message.
+            let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+        }
+    }
+    note(
+        a.quiet,
+        &format!(
+            "lifted {} frames ({} gaps) at {:.0} frames/s{}",
+            lifted.frames.len(),
+            gaps,
+            lifted.lifting_fps,
+            a.output.as_ref().map(|p| format!(" -> {}", p.display())).unwrap_or_default()
+        ),
+    );
+    Ok(())
+}
+
+fn run_render(a: &RenderArgs) -> Result<(), Error> {
+    render::Picture::of(&a.output)?; // before the work
+    let (lifted, camera) = lift::Lifted::read(&a.input)?;
+    let frames: Vec<&lift::LiftedFrame> = match (a.frame, a.every) {
+        (_, Some(0)) => return Err(Error::Usage("--every must be at least 1".into())),
+        (_, Some(k)) => lifted.frames.iter().step_by(k).collect(),
+        (Some(n), None) => vec![lifted.frames.get(n).ok_or_else(|| {
+            Error::Usage(format!(
+                "{}: --frame {n}: the file has {} frames",
+                a.input.display(),
+                lifted.frames.len()
+            ))
+        })?],
+        (None, None) => vec![
+            lifted
+                .frames
+                .iter()
+                .find(|f| f.joints_m.is_some())
+                .ok_or_else(|| Error::input(&a.input, "no frame has a pose"))?,
+        ],
+    };
+    for f in &frames {
+        let title = format!(
+            "frame {}{}",
+            f.index,
+            f.name.as_ref().map(|n| format!(" ({n})")).unwrap_or_default()
+        );
+        let scene = render::frame_scene(&camera, &f.pose2(), f.pose().as_ref(), &title);
+        let path = if a.every.is_some() { numbered(&a.output, f.index) } else { a.output.clone() };
+        output::write_atomic(&path, &render::encode(&scene, &path)?)?;
+    }
+    eprintln!("g2opose: note: drew {} frame(s)", frames.len());
+    Ok(())
+}
+
+/// `dir/name.png` with index 50 is `dir/name-000050.png`.
+fn numbered(path: &Path, index: usize) -> PathBuf {
+    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let ext = path.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
+    path.with_file_name(format!("{stem}-{index:06}.{ext}"))
+}

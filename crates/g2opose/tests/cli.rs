@@ -1,0 +1,669 @@
+//! Runs the `g2opose` binary on inputs made here, in every format, and on
+//! every kind of bad input: exit codes, messages, outputs and their shapes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use camera::{Camera, Intrinsics};
+use nalgebra::{Rotation3, Vector3};
+use serde_json::{Value, json};
+use skeleton::{HeadPoint, Joint, Layout, Pose2, Source};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_g2opose"))
+}
+
+/// A fresh directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("g2opose-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn camera() -> Camera {
+    Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 512.0, 515.0, 1000, 1000).unwrap())
+}
+
+const CAMERA_RON: &str =
+    "(fx: 1145.0, fy: 1144.0, cx: 512.0, cy: 515.0, width: 1000, height: 1000)";
+
+/// The synthetic motion as 2D model poses.
+fn poses(frames: usize) -> Vec<Pose2> {
+    pipeline::synthetic::motion(frames, 4.5)
+        .iter()
+        .map(|p| pipeline::observe(&camera(), &p.positions_m))
+        .collect()
+}
+
+/// Keypoints of `layout` that give back `pose`'s joints: each joint is written
+/// to the first plain keypoint of its source list; the rest are missing.
+fn keypoints(layout: Layout, pose: &Pose2) -> Vec<[f64; 3]> {
+    let mut out = vec![[0.0; 3]; layout.keypoint_count()];
+    for joint in Joint::ALL {
+        let Some(k) = pose.get(joint) else { continue };
+        for s in layout.sources(joint, HeadPoint::Face) {
+            if let Source::Keypoint(i) = *s {
+                if out[i][2] == 0.0 {
+                    out[i] = [k.pixel().x, k.pixel().y, 0.9];
+                }
+                break;
+            }
+        }
+    }
+    out
+}
+
+fn flat(k: &[[f64; 3]]) -> Vec<f64> {
+    k.iter().flatten().copied().collect()
+}
+
+fn write(path: &Path, v: &Value) {
+    std::fs::write(path, serde_json::to_string(v).unwrap()).unwrap();
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The checks every lifted JSON must pass: 15 named joints in model order,
+/// metres, in front of the camera, one entry per input frame.
+fn check_lifted(v: &Value, frames: usize) {
+    assert_eq!(v["format"], "g2opose-lifted-v1");
+    assert_eq!(v["units"], "m");
+    let names: Vec<&str> =
+        v["joints"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    let expected: Vec<&str> = Joint::ALL.iter().map(|j| j.name()).collect();
+    assert_eq!(names, expected);
+    let f = v["frames"].as_array().unwrap();
+    assert_eq!(f.len(), frames);
+    let mut posed = 0;
+    for frame in f {
+        if let Some(joints) = frame["joints_m"].as_array() {
+            posed += 1;
+            assert_eq!(joints.len(), 15);
+            for p in joints {
+                let p: Vec<f64> =
+                    p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                assert!(p.iter().all(|x| x.is_finite()));
+                assert!(p[2] > 1.0 && p[2] < 20.0, "depth {} m", p[2]);
+            }
+        }
+        assert_eq!(frame["keypoints_px"].as_array().unwrap().len(), 15);
+    }
+    assert!(posed > frames / 2, "{posed} of {frames} frames have a pose");
+}
+
+fn joints_of(v: &Value, frame: usize) -> Vec<f64> {
+    v["frames"][frame]["joints_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|p| p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn demo_reproduces_its_golden_numbers_and_draws() {
+    let dir = scratch("demo");
+    let picture = dir.join("demo.svg");
+    let o = run(&["demo", "--output", picture.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let mpjpe: f64 = out
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("MPJPE (Eq. 37, root-aligned): "))
+        .and_then(|l| l.strip_suffix(" mm"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    // Golden value: 103.1 mm on 600 frames (docs/cli.md). The tolerance allows
+    // for floating-point differences between machines, not for a regression.
+    assert!((mpjpe - 103.1).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!(out.contains("600 frames"), "{out}");
+    let svg = std::fs::read_to_string(&picture).unwrap();
+    assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
+}
+
+#[test]
+fn openpose_directory_lifts_to_json_csv_and_bvh() {
+    let dir = scratch("openpose");
+    let input = dir.join("openpose");
+    std::fs::create_dir_all(&input).unwrap();
+    let frames = poses(60);
+    for (i, p) in frames.iter().enumerate() {
+        let people = if i == 7 {
+            json!([]) // nobody: a gap
+        } else {
+            json!([{"person_id": [-1], "pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, p))}])
+        };
+        write(
+            &input.join(format!("clip_{i:012}_keypoints.json")),
+            &json!({"version": 1.3, "people": people}),
+        );
+    }
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let json_out = dir.join("poses.json");
+    let o = run(&[
+        "lift",
+        "--input",
+        input.to_str().unwrap(),
+        "--camera",
+        camera.to_str().unwrap(),
+        "--output",
+        json_out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("guessed openpose"), "{}", stderr(&o));
+    let v = read_json(&json_out);
+    check_lifted(&v, 60);
+    assert_eq!(v["input"]["layout"], "OpenPose BODY_25");
+    assert_eq!(v["frames"][7]["gap"], true);
+    assert!(v["frames"][7]["joints_m"].is_null());
+    assert_eq!(v["frames"][3]["name"], "clip_000000000003_keypoints.json");
+
+    // CSV: a header and one row per frame and joint, in model order.
+    let csv_out = dir.join("poses.csv");
+    let o = run(&[
+        "lift",
+        "-i",
+        input.to_str().unwrap(),
+        "-c",
+        camera.to_str().unwrap(),
+        "-o",
+        csv_out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "--quiet printed {}", stderr(&o));
+    let csv = std::fs::read_to_string(&csv_out).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap");
+    assert_eq!(lines.len(), 1 + 60 * 15);
+    assert!(lines[1].starts_with("0,Waist,") && lines[15].starts_with("0,RightAnkle,"));
+    // The CSV holds the JSON's numbers.
+    let row: Vec<&str> = lines[1 + 15 * 5 + 4].split(',').collect();
+    let j = joints_of(&v, 5);
+    for (k, x) in row[2..5].iter().enumerate() {
+        assert!((x.parse::<f64>().unwrap() - j[3 * 4 + k]).abs() < 1e-5);
+    }
+
+    // BVH: parsed by an independent reader; its forward kinematics gives back
+    // the lifted joints.
+    let bvh_out = dir.join("poses.bvh");
+    let o = run(&[
+        "lift",
+        "-i",
+        input.to_str().unwrap(),
+        "-c",
+        camera.to_str().unwrap(),
+        "-o",
+        bvh_out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let worst = bvh_round_trip(&std::fs::read(&bvh_out).unwrap(), &v);
+    // Stated tolerance (docs/cli.md), 5 mm: the BVH skeleton has one length
+    // per bone, and the lifter's soft bone-length term lets lengths vary by a
+    // millimetre or so; the rotations themselves are exact (unit test).
+    // 1.6 mm when this was written.
+    assert!(worst < 0.005, "BVH round trip off by {worst} m");
+}
+
+/// Forward kinematics of a parsed BVH, compared with a lifted JSON: the
+/// largest joint position error over the frames with a pose, metres.
+fn bvh_round_trip(bytes: &[u8], lifted: &Value) -> f64 {
+    use bvh_anim::ChannelType as C;
+    let bvh = bvh_anim::from_bytes(bytes).unwrap();
+    let joints: Vec<_> = bvh.joints().map(|j| j.data().clone()).collect();
+    assert_eq!(joints.len(), 21);
+    let frames: Vec<Vec<f32>> = bvh.frames().map(|f| f.as_slice().to_vec()).collect();
+    let lifted_frames = lifted["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), lifted_frames.len());
+    let names: Vec<String> = lifted["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap().to_string())
+        .collect();
+    let mut worst = 0.0f64;
+    for (f, values) in frames.iter().enumerate() {
+        if lifted_frames[f]["joints_m"].is_null() {
+            continue;
+        }
+        let truth = joints_of(lifted, f);
+        let mut global: Vec<(Rotation3<f64>, Vector3<f64>)> = Vec::new();
+        for j in &joints {
+            let mut r = Rotation3::identity();
+            let mut t = Vector3::zeros();
+            for c in j.channels() {
+                let x = f64::from(values[c.motion_index()]);
+                match c.channel_type() {
+                    C::PositionX => t.x = x,
+                    C::PositionY => t.y = x,
+                    C::PositionZ => t.z = x,
+                    C::RotationX => {
+                        r *= Rotation3::from_axis_angle(&Vector3::x_axis(), x.to_radians())
+                    }
+                    C::RotationY => {
+                        r *= Rotation3::from_axis_angle(&Vector3::y_axis(), x.to_radians())
+                    }
+                    C::RotationZ => {
+                        r *= Rotation3::from_axis_angle(&Vector3::z_axis(), x.to_radians())
+                    }
+                }
+            }
+            let o = j.offset();
+            let offset = Vector3::new(f64::from(o.x), f64::from(o.y), f64::from(o.z));
+            let g = match j.parent_index() {
+                None => (r, t + offset),
+                Some(p) => (global[p].0 * r, global[p].1 + global[p].0 * offset),
+            };
+            global.push(g);
+            let name = j.name().to_string();
+            if let Some(k) = names.iter().position(|n| *n == name) {
+                // BVH world (Y up) back to the camera frame.
+                let p = Vector3::new(g.1.x, -g.1.y, -g.1.z);
+                let e = (p - Vector3::new(truth[3 * k], truth[3 * k + 1], truth[3 * k + 2])).norm();
+                worst = worst.max(e);
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn coco_results_take_the_best_person_or_follow_a_track() {
+    let dir = scratch("coco");
+    let frames = poses(40);
+    let mut single = Vec::new();
+    let mut crowded = Vec::new();
+    let mut tracked = Vec::new();
+    for (i, p) in frames.iter().enumerate() {
+        let k = flat(&keypoints(Layout::Coco17, p));
+        // A bystander: the same pose shifted, with a lower score.
+        let other: Vec<f64> = k.chunks(3).flat_map(|c| [c[0] + 300.0, c[1] + 20.0, c[2]]).collect();
+        single.push(json!({"image_id": i, "category_id": 1, "keypoints": k, "score": 0.9}));
+        crowded.push(json!({"image_id": i, "category_id": 1, "keypoints": other, "score": 0.5}));
+        crowded.push(json!({"image_id": i, "category_id": 1, "keypoints": k, "score": 0.9}));
+        // Tracked: the person of interest (track 3) scores lower than the
+        // bystander (track 8), who is seen in fewer images.
+        tracked.push(json!({"image_id": i, "keypoints": k, "score": 0.4, "track_id": 3}));
+        if i % 2 == 0 {
+            tracked.push(json!({"image_id": i, "keypoints": other, "score": 0.95, "track_id": 8}));
+        }
+    }
+    // Image ids out of order must come back in order.
+    crowded.reverse();
+    let lift = |name: &str, doc: Value| {
+        let input = dir.join(format!("{name}.json"));
+        write(&input, &doc);
+        let out = dir.join(format!("{name}-out.json"));
+        let o = run(&[
+            "lift",
+            "-i",
+            input.to_str().unwrap(),
+            "--image-size",
+            "1000x1000",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (read_json(&out), stderr(&o))
+    };
+    let (a, log) = lift("single", Value::Array(single));
+    check_lifted(&a, 40);
+    assert!(log.contains("guessed coco"), "{log}");
+    assert!(log.contains("warning: no --camera"), "{log}");
+    let (b, log) = lift("crowded", Value::Array(crowded));
+    assert!(log.contains("40 image(s) have several people: took the highest score"), "{log}");
+    let (c, log) = lift("tracked", Value::Array(tracked));
+    assert!(log.contains("followed track_id 3, seen in 40 of 40 images"), "{log}");
+    for f in [0, 17, 39] {
+        assert_eq!(joints_of(&a, f), joints_of(&b, f), "frame {f}");
+        assert_eq!(joints_of(&a, f), joints_of(&c, f), "frame {f}");
+    }
+}
+
+#[test]
+fn mediapipe_own_format_h36m_and_stdin_agree() {
+    let dir = scratch("formats");
+    let frames = poses(30);
+    let camera = dir.join("camera.json");
+    std::fs::write(
+        &camera,
+        r#"{"fx": 1145, "fy": 1144, "cx": 512, "cy": 515, "width": 1000, "height": 1000}"#,
+    )
+    .unwrap();
+    // MediaPipe, normalized: needs the image size.
+    let mp: Vec<Value> = frames
+        .iter()
+        .map(|p| {
+            let k = keypoints(Layout::MediaPipe33, p);
+            Value::Array(
+                k.iter()
+                    .map(|[x, y, c]| json!({"x": x / 1000.0, "y": y / 1000.0, "z": 0.0, "visibility": c}))
+                    .collect(),
+            )
+        })
+        .collect();
+    let mp_path = dir.join("mediapipe.json");
+    write(&mp_path, &Value::Array(mp));
+    let out = dir.join("mp.json");
+    let o = run(&[
+        "lift",
+        "-i",
+        mp_path.to_str().unwrap(),
+        "-c",
+        camera.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--image-size"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = run(&[
+        "lift",
+        "-i",
+        mp_path.to_str().unwrap(),
+        "-c",
+        camera.to_str().unwrap(),
+        "--image-size",
+        "1000x1000",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mp = read_json(&out);
+    check_lifted(&mp, 30);
+    assert_eq!(mp["input"]["format"], "mediapipe");
+
+    // The own format with the model's joints and an embedded camera.
+    let own = json!({
+        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "fps": 25,
+        "camera": {"fx": 1145, "fy": 1144, "cx": 512, "cy": 515, "width": 1000, "height": 1000},
+        "frames": frames.iter().map(|p| {
+            Value::Array(p.joints.iter().map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9]))).collect())
+        }).collect::<Vec<_>>(),
+    });
+    let own_path = dir.join("own.json");
+    write(&own_path, &own);
+    let o = run(&["lift", "-i", own_path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let from_file: Value = serde_json::from_slice(&o.stdout).unwrap();
+    check_lifted(&from_file, 30);
+    assert_eq!(from_file["fps"], 25.0);
+
+    // The same through stdin, as CSV.
+    let mut child = bin()
+        .args(["lift", "--input", "-", "--to", "csv"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(serde_json::to_string(&own).unwrap().as_bytes())
+            .unwrap();
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 30 * 15);
+    let x: f64 = csv.lines().nth(1).unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    assert!((x - joints_of(&from_file, 0)[0]).abs() < 1e-5);
+
+    // A Human3.6M detection file (16 joints, two numbers each).
+    let rows: Vec<Vec<f64>> = frames
+        .iter()
+        .map(|p| {
+            keypoints(Layout::StackedHourglass16, p).iter().flat_map(|k| [k[0], k[1]]).collect()
+        })
+        .collect();
+    let h36m = dir.join("S0_Test_1.0.sh2d.json");
+    write(
+        &h36m,
+        &json!({"format": "h36m-sh-detections-v1", "fps": 50.0, "image_size": [1000, 1000], "keypoints_px": rows}),
+    );
+    let o = run(&["lift", "-i", h36m.to_str().unwrap(), "-c", camera.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    check_lifted(&v, 30);
+    assert_eq!(v["input"]["layout"], "Stacked Hourglass 16");
+}
+
+#[test]
+fn real_h36m_detections_find_their_camera() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/h36m");
+    let file = data.join("detections/S1_Directions_1.54138969.sh2d.json");
+    if !file.exists() {
+        eprintln!("skipped: {} is absent", file.display());
+        return;
+    }
+    let dir = scratch("h36m");
+    let out = dir.join("s1.json");
+    let o = run(&["lift", "-i", file.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("camera 54138969 of S1"), "{}", stderr(&o));
+    let v = read_json(&out);
+    check_lifted(&v, 1612);
+    assert!(v["camera"]["distortion"]["h36m"].is_object());
+}
+
+#[test]
+fn render_draws_svg_png_and_every_kth_frame() {
+    let dir = scratch("render");
+    let own = json!({
+        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000],
+        "frames": poses(20).iter().map(|p| {
+            Value::Array(p.joints.iter().map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9]))).collect())
+        }).collect::<Vec<_>>(),
+    });
+    let input = dir.join("own.json");
+    write(&input, &own);
+    let lifted = dir.join("lifted.json");
+    assert!(
+        run(&["lift", "-i", input.to_str().unwrap(), "-o", lifted.to_str().unwrap(), "-q"])
+            .status
+            .success()
+    );
+    let svg = dir.join("one.svg");
+    let o = run(&[
+        "render",
+        "-i",
+        lifted.to_str().unwrap(),
+        "--frame",
+        "5",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    // 14 bones in each of four skeletons (input, input again under the
+    // projection, projection, side view).
+    assert_eq!(text.matches("<line").count(), 14 * 4, "{text}");
+    assert!(text.contains("frame 5"));
+    let png = dir.join("many.png");
+    let o = run(&[
+        "render",
+        "-i",
+        lifted.to_str().unwrap(),
+        "--every",
+        "7",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for i in [0, 7, 14] {
+        let bytes = std::fs::read(dir.join(format!("many-{i:06}.png"))).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+    assert!(!dir.join("many-000021.png").exists());
+    let o = run(&[
+        "render",
+        "-i",
+        lifted.to_str().unwrap(),
+        "--frame",
+        "99",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("the file has 20 frames"), "{}", stderr(&o));
+}
+
+/// One bad input: the exit code, a one-line message naming `needle`, and no
+/// output written (an existing output is left as it was).
+fn rejects(args: &[&str], output: &Path, needle: &str, code: i32) {
+    std::fs::write(output, "previous result").unwrap();
+    let o = run(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+    // Notes and warnings may come first; the error is one line, the last.
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("g2opose: error: ")).collect();
+    assert_eq!(errors.len(), 1, "{args:?}: {err:?}");
+    assert!(err.trim_end().lines().last() == Some(errors[0]), "{args:?}: {err:?}");
+    assert!(errors[0].contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+    assert!(!err.contains("panicked") && !err.contains("internal error"), "{err}");
+    assert_eq!(std::fs::read_to_string(output).unwrap(), "previous result", "{args:?}");
+    let leftovers: Vec<_> = std::fs::read_dir(output.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn every_bad_input_gets_one_line_an_exit_code_and_no_output() {
+    let dir = scratch("bad");
+    let out = dir.join("out.json");
+    let o = out.to_str().unwrap();
+    let file = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let good_frame: Vec<Value> = poses(1)[0]
+        .joints
+        .iter()
+        .map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9])))
+        .collect();
+    let own = |frames: Value| {
+        json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000], "frames": frames}).to_string()
+    };
+    let missing = dir.join("nope.json");
+    rejects(&["lift", "-i", missing.to_str().unwrap(), "-o", o], &out, "nope.json", 1);
+    let f = file("broken.json", "{\"format\": \"g2opose-keypoints-v1\", \"frames\": [");
+    rejects(&["lift", "-i", &f, "-o", o], &out, "broken.json: invalid JSON", 1);
+    let f = file("binary.json", "\u{0}\u{1}garbage");
+    rejects(&["lift", "-i", &f, "-o", o], &out, "binary.json", 1);
+    let f = file("what.json", "{\"hello\": 1}");
+    rejects(&["lift", "-i", &f, "-o", o], &out, "cannot tell the format", 1);
+    let f = file("count.json", &own(json!([[[1, 2, 0.9], [3, 4, 0.9]]])));
+    rejects(&["lift", "-i", &f, "-o", o], &out, "frame 0: 2 keypoints, expected 15", 1);
+    let f = file(
+        "coco-count.json",
+        &json!([{"image_id": 1, "keypoints": [1.0, 2.0, 1.0], "score": 1.0}]).to_string(),
+    );
+    rejects(
+        &["lift", "-i", &f, "-o", o],
+        &out,
+        "1 keypoints, expected 17 (COCO-17) or 26 (Halpe-26)",
+        1,
+    );
+    let mut nan = good_frame.clone();
+    nan[3] = json!(["NaN", 100.0, 0.9]);
+    let f = file("nan.json", &own(json!([nan])));
+    rejects(&["lift", "-i", &f, "-o", o], &out, "keypoint 3 is not [x, y, confidence]", 1);
+    // JSON has no NaN; an overflowing number is the infinite case.
+    let mut big = good_frame.clone();
+    big[2] = json!([1e308, 100.0, 0.9]);
+    let text = own(json!([big]));
+    assert!(text.contains("1e+308"), "{text}");
+    let f = file("huge.json", &text);
+    rejects(
+        &["lift", "-i", &f, "-o", o],
+        &out,
+        "huge.json: frame 0: keypoint 2 has a coordinate beyond 1e7 pixels",
+        1,
+    );
+    let f = file("inf.json", &text.replace("1e+308", "1e999"));
+    rejects(&["lift", "-i", &f, "-o", o], &out, "inf.json", 1);
+    let f = file("empty.json", &own(json!([])));
+    rejects(&["lift", "-i", &f, "-o", o], &out, "empty.json: no frames", 1);
+    let f = file("nobody.json", &own(json!([null, null])));
+    rejects(&["lift", "-i", &f, "-o", o], &out, "nobody.json: no frame has the 8 joints", 1);
+    let good = file("good.json", &own(json!([good_frame, good_frame])));
+    let cam = file("cam.ron", "(fx: -5.0, fy: 1.0, cx: 1.0, cy: 1.0, width: 10, height: 10)");
+    rejects(
+        &["lift", "-i", &good, "-c", &cam, "-o", o],
+        &out,
+        "cam.ron: camera: focal length must be positive",
+        1,
+    );
+    let cam = file("cam0.ron", "(fx: 5.0, fy: 5.0, cx: 1.0, cy: 1.0, width: 0, height: 10)");
+    rejects(
+        &["lift", "-i", &good, "-c", &cam, "-o", o],
+        &out,
+        "cam0.ron: camera: image size must be positive",
+        1,
+    );
+    rejects(
+        &["lift", "-i", &good, "--image-size", "0x10", "-o", o],
+        &out,
+        "image size must be positive",
+        2,
+    );
+    rejects(&["lift", "-i", &good, "--image-size", "0x10", "-o", o], &out, "--image-size", 2);
+    let no_size = file(
+        "nosize.json",
+        &json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "frames": [good_frame]})
+            .to_string(),
+    );
+    rejects(&["lift", "-i", &no_size, "-o", o], &out, "no camera: give --camera", 2);
+    let f = file("params.ron", "(supposed_depth_m: -1.0)");
+    rejects(&["lift", "-i", &good, "-p", &f, "-o", o], &out, "params.ron", 1);
+    rejects(
+        &["lift", "-i", &good, "-o", dir.join("out.xyz").to_str().unwrap()],
+        &out,
+        "out.xyz: unknown output type",
+        2,
+    );
+    let lifted_bad = file("lifted.json", "{\"format\": \"something-else\"}");
+    rejects(
+        &["render", "-i", &lifted_bad, "-o", o.replace(".json", ".svg").as_str()],
+        &out,
+        "lifted.json: not a lifted file",
+        1,
+    );
+    // An OpenPose directory with one truncated file.
+    let op = dir.join("op");
+    std::fs::create_dir_all(&op).unwrap();
+    std::fs::write(op.join("a_000_keypoints.json"), "{\"people\": [").unwrap();
+    rejects(
+        &["lift", "-i", op.to_str().unwrap(), "--image-size", "100x100", "-o", o],
+        &out,
+        "a_000_keypoints.json: invalid JSON",
+        1,
+    );
+    // Unwritable output: nothing half-written.
+    let o2 = dir.join("no-such-dir/out.json");
+    let r = run(&["lift", "-i", &good, "-o", o2.to_str().unwrap(), "-q"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(stderr(&r).contains("cannot write"), "{}", stderr(&r));
+}
