@@ -107,7 +107,9 @@ pub struct Report {
     pub final_cost: f64,
     /// Linearizations performed (accepted steps, for LM).
     pub iterations: usize,
-    /// Steps tried and rejected (LM).
+    /// Steps tried and rejected: LM steps that raised the cost or reached a
+    /// non-finite state, and Gauss-Newton steps halved because they reached a
+    /// non-finite state.
     pub rejected_steps: usize,
     /// Factorizations that failed and were retried with more damping.
     pub failed_factorizations: usize,
@@ -469,6 +471,7 @@ impl Workspace {
     }
 
     fn gauss_newton(&mut self, graph: &mut Graph, params: &Params) -> Result<Report, Error> {
+        const GN_MAX_HALVINGS: usize = 30;
         let (mut chi2, mut cost) = self.linearize(graph, 0)?;
         let mut report = self.empty_report(chi2, cost, Termination::MaxIterations);
         if self.dim() == 0 || self.active_edges.is_empty() {
@@ -511,11 +514,27 @@ impl Workspace {
             x_norm += step_norm;
             self.save_and_apply(graph);
             let previous = cost;
-            match self.linearize(graph, iteration) {
-                Ok(v) => (chi2, cost) = v,
-                Err(e) => {
-                    self.restore(graph);
-                    return Err(e);
+            // A step into NaN or infinity is halved until the state is finite
+            // again (Gauss-Newton has no damping to raise); after
+            // `GN_MAX_HALVINGS` the last finite state is kept and the error
+            // names the edge.
+            let mut halvings = 0;
+            loop {
+                match self.linearize(graph, iteration) {
+                    Ok(v) => {
+                        (chi2, cost) = v;
+                        break;
+                    }
+                    Err(e) => {
+                        self.restore(graph);
+                        if halvings == GN_MAX_HALVINGS {
+                            return Err(e);
+                        }
+                        halvings += 1;
+                        report.rejected_steps += 1;
+                        self.step.iter_mut().for_each(|s| *s *= 0.5);
+                        self.save_and_apply(graph);
+                    }
                 }
             }
             report.iterations = iteration;

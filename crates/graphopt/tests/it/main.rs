@@ -6,4 +6,5 @@ mod g2o_io;
 mod jacobians;
 mod lie;
 mod optimize;
+mod robustness;
 mod strategies;
