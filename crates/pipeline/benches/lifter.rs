@@ -32,6 +32,21 @@ fn lifter(c: &mut Criterion) {
             }
         })
     });
+    // The same without the fault guards (docs/reliability.md), to show their cost.
+    let unguarded = Params {
+        jump_reinit: None,
+        retry_reprojection_px: None,
+        swap_correction: false,
+        ..Params::default()
+    };
+    group.bench_function("synthetic_500_frames_unguarded", |b| {
+        b.iter(|| {
+            let mut lifter = Lifter::new(camera, synthetic::LENGTHS_M, unguarded.clone()).unwrap();
+            for f in &frames {
+                black_box(lifter.lift(f).unwrap());
+            }
+        })
+    });
     group.finish();
 }
 

@@ -42,3 +42,4 @@ mod lifter;
 mod observe;
 mod params;
 mod proportions;
+mod robust;

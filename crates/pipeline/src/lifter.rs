@@ -87,6 +87,19 @@ pub struct Diagnostics {
     pub legs: StageReport,
     /// The upper-body solve (Step 7).
     pub upper: StageReport,
+    /// The RMS distance, pixels, between the detected keypoints and the
+    /// projection of the lifted pose (0 for frames not solved).
+    pub reprojection_px: f64,
+    /// The 2D jumped (`Params::jump_reinit`): the frame was initialized afresh.
+    pub jump: bool,
+    /// The warm-started solve reprojected worse than
+    /// `Params::retry_reprojection_px`, and the frame was solved again from a
+    /// fresh initialization (`reinitialized` says whether that result was kept).
+    pub retried: bool,
+    /// Left/right labels swapped back by `Params::swap_correction`: arms, legs.
+    pub swaps: [bool; 2],
+    /// The solve failed numerically twice (warm and fresh): the frame is a gap.
+    pub failed: bool,
 }
 
 /// One lifted frame.
@@ -107,6 +120,15 @@ fn moved(c: &Correction, pose: &Pose3) -> MovedJoints {
         }
         _ => [None; 2],
     }
+}
+
+/// The outcome of Steps 4-7 from one start.
+#[derive(Clone, Copy, Debug)]
+struct Solved {
+    corrections: Corrections,
+    legs: StageReport,
+    upper: StageReport,
+    reprojection_px: f64,
 }
 
 /// A prior on a joint's depth: `e = z - target`, metres.
@@ -205,6 +227,12 @@ pub struct Lifter {
     frames: usize,
     first_depth: Option<f64>,
     last: Option<Frame>,
+    /// The previous frame's 2D, after swap correction (swap and jump checks).
+    previous_input: Option<Pose2>,
+    /// The 2D of the frame before `previous_input`, for the swap check's prediction.
+    before_input: Option<Pose2>,
+    /// Per chain (arms, legs), frames in a row whose labels were swapped back.
+    swap_runs: [u32; 2],
     solver: graphopt::Params,
 }
 
@@ -244,6 +272,9 @@ impl Lifter {
             frames: 0,
             first_depth: None,
             last: None,
+            previous_input: None,
+            before_input: None,
+            swap_runs: [0; 2],
             solver,
         })
     }
@@ -411,22 +442,22 @@ impl Lifter {
 
     /// Lifts one 2D frame.
     ///
+    /// Before solving, left/right label swaps are undone and a 2D jump starts
+    /// the frame afresh; after a warm-started solve that reprojects badly the
+    /// frame is solved again from a fresh start (docs/reliability.md). A frame
+    /// whose solve fails numerically from both starts is a gap with
+    /// `diagnostics.failed`; the lifter goes on with the next frame. A pose
+    /// is never returned with a non-finite coordinate.
+    ///
     /// # Errors
     ///
-    /// [`Error::Optimizer`] only if a residual becomes NaN, which the edges are
-    /// written to prevent.
+    /// None at present: numerical failures become gaps. The `Result` is kept
+    /// so that a failure the lifter cannot absorb can be reported.
     pub fn lift(&mut self, frame: &Pose2) -> Result<Frame, Error> {
         let index = self.frames;
         self.frames += 1;
         if frame.detected() < self.params.min_joints {
-            self.previous = None;
-            self.before = None;
-            let out = Frame {
-                pose: None,
-                diagnostics: Diagnostics { gap: true, ..Diagnostics::default() },
-            };
-            self.last = Some(out);
-            return Ok(out);
+            return Ok(self.gap(Diagnostics { gap: true, ..Diagnostics::default() }));
         }
         if !index.is_multiple_of(self.params.interval)
             && let Some(last) = self.last.filter(|l| l.pose.is_some())
@@ -435,9 +466,36 @@ impl Lifter {
             out.diagnostics.solved = false;
             return Ok(out);
         }
+        let mut frame = *frame;
         let mut d = Diagnostics { solved: true, ..Diagnostics::default() };
+        if let (Some(previous), Some(torso)) =
+            (self.previous_input, crate::robust::torso_px(&frame))
+        {
+            // A jump first: after one, the previous frame says nothing about labels.
+            if let Some(limit) = self.params.jump_reinit
+                && crate::robust::jump(&frame, &previous, torso).is_some_and(|j| j > limit)
+            {
+                d.jump = true;
+                self.previous = None;
+                self.before = None;
+                self.swap_runs = [0; 2];
+            } else if self.params.swap_correction {
+                // Judged against where the joints were heading: a constant-
+                // velocity prediction from the two frames before, so that limbs
+                // legitimately passing each other (legs mid-stride at 10 Hz)
+                // are not taken for a swap.
+                let reference = match self.before_input {
+                    Some(b) => crate::robust::predict(&previous, &b),
+                    None => previous,
+                };
+                d.swaps =
+                    crate::robust::undo_swaps(&mut frame, &reference, torso, &mut self.swap_runs);
+            }
+        }
+        self.before_input = if d.jump { None } else { self.previous_input };
+        self.previous_input = Some(frame);
         // Depth regime, from the torso's 2D size (Eq. 5).
-        if let Some(size) = self.torso_size(frame) {
+        if let Some(size) = self.torso_size(&frame) {
             let depth = self.lengths[0] / size;
             let first = *self.first_depth.get_or_insert(depth);
             d.depth_change_m = depth - first;
@@ -445,35 +503,90 @@ impl Lifter {
         d.in_regime = d.depth_change_m.abs() < self.params.depth_threshold_m;
 
         // Step 3: orientation.
-        let r = orientation_score(frame, &OrientationWeights::default()).unwrap_or(0.0);
+        let r = orientation_score(&frame, &OrientationWeights::default()).unwrap_or(0.0);
         d.orientation = r;
 
         // Step 2 (or warm start).
-        let mut pose = match (self.previous, self.before) {
+        let warm = match (self.previous, self.before) {
             (Some(p), Some(b)) => {
                 let k = self.params.velocity_warm_start;
-                Pose3 {
+                Some(Pose3 {
                     positions_m: std::array::from_fn(|j| {
                         p.positions_m[j] + (p.positions_m[j] - b.positions_m[j]) * k
                     }),
-                }
+                })
             }
-            (Some(p), None) => p,
-            (None, _) => {
-                d.reinitialized = true;
-                self.initial_pose(frame, r)
+            (Some(p), None) => Some(p),
+            (None, _) => None,
+        };
+        // A warm start, and a fresh one when there is none, it fails, or it
+        // reprojects badly.
+        let mut solved = warm.map(|start| self.solve_frame(&frame, r, start));
+        let retry = match &solved {
+            None | Some(Err(_)) => true,
+            Some(Ok((_, s))) => {
+                self.params.retry_reprojection_px.is_some_and(|limit| s.reprojection_px > limit)
             }
         };
+        if retry {
+            d.retried = warm.is_some();
+            let fresh = self.initial_pose(&frame, r);
+            let again = self.solve_frame(&frame, r, fresh);
+            let better = match (&solved, &again) {
+                (_, Err(_)) => false,
+                (None | Some(Err(_)), Ok(_)) => true,
+                (Some(Ok((_, a))), Ok((_, b))) => b.reprojection_px < a.reprojection_px,
+            };
+            if better {
+                solved = Some(again);
+                d.reinitialized = true;
+            }
+        }
+        let Some(Ok((pose, s))) = solved else {
+            return Ok(self.gap(Diagnostics { gap: true, failed: true, ..d }));
+        };
+        d.corrections = s.corrections;
+        d.legs = s.legs;
+        d.upper = s.upper;
+        d.reprojection_px = s.reprojection_px;
+        self.before = if d.reinitialized { None } else { self.previous };
+        self.previous = Some(pose);
+        let out = Frame { pose: Some(pose), diagnostics: d };
+        self.last = Some(out);
+        Ok(out)
+    }
+
+    /// A frame without a pose: the next frame starts afresh.
+    fn gap(&mut self, diagnostics: Diagnostics) -> Frame {
+        self.previous = None;
+        self.before = None;
+        self.previous_input = None;
+        self.before_input = None;
+        self.swap_runs = [0; 2];
+        let out = Frame { pose: None, diagnostics };
+        self.last = Some(out);
+        out
+    }
+
+    /// Steps 4-7 from `pose`: the corrections and the two solves. Fails if a
+    /// solve fails or the result is not finite.
+    fn solve_frame(
+        &mut self,
+        frame: &Pose2,
+        r: f64,
+        mut pose: Pose3,
+    ) -> Result<(Pose3, Solved), Error> {
+        let mut corrections = Corrections::default();
         // Step 4: legs.
         let c = &self.params.corrections;
         if c.legs {
-            d.corrections.left_leg = correct_leg(&mut pose, Side::Left, &LegRules::default());
-            d.corrections.right_leg = correct_leg(&mut pose, Side::Right, &LegRules::default());
-            d.corrections.moved[0] = moved(&d.corrections.left_leg, &pose);
-            d.corrections.moved[1] = moved(&d.corrections.right_leg, &pose);
+            corrections.left_leg = correct_leg(&mut pose, Side::Left, &LegRules::default());
+            corrections.right_leg = correct_leg(&mut pose, Side::Right, &LegRules::default());
+            corrections.moved[0] = moved(&corrections.left_leg, &pose);
+            corrections.moved[1] = moved(&corrections.right_leg, &pose);
         }
         // Step 5: solve the legs.
-        d.legs = Self::solve(
+        let legs = Self::solve(
             &mut self.legs,
             &mut pose,
             frame,
@@ -482,20 +595,20 @@ impl Lifter {
             self.params.supposed_depth_m,
         )?;
         // Step 6: neck and arms.
+        let c = &self.params.corrections;
         if c.neck {
-            let rules =
-                NeckRules { margin: self.params.corrections.neck_margin, ..NeckRules::default() };
-            d.corrections.neck = correct_neck(&mut pose, &rules);
-            d.corrections.moved[2] = moved(&d.corrections.neck, &pose);
+            let rules = NeckRules { margin: c.neck_margin, ..NeckRules::default() };
+            corrections.neck = correct_neck(&mut pose, &rules);
+            corrections.moved[2] = moved(&corrections.neck, &pose);
         }
         if c.arms {
-            d.corrections.left_arm = correct_arm(&mut pose, Side::Left, &ArmRules::default());
-            d.corrections.right_arm = correct_arm(&mut pose, Side::Right, &ArmRules::default());
-            d.corrections.moved[3] = moved(&d.corrections.left_arm, &pose);
-            d.corrections.moved[4] = moved(&d.corrections.right_arm, &pose);
+            corrections.left_arm = correct_arm(&mut pose, Side::Left, &ArmRules::default());
+            corrections.right_arm = correct_arm(&mut pose, Side::Right, &ArmRules::default());
+            corrections.moved[3] = moved(&corrections.left_arm, &pose);
+            corrections.moved[4] = moved(&corrections.right_arm, &pose);
         }
         // Step 7: solve the upper body with the hips fixed.
-        d.upper = Self::solve(
+        let upper = Self::solve(
             &mut self.upper,
             &mut pose,
             frame,
@@ -503,12 +616,28 @@ impl Lifter {
             &self.solver,
             self.params.supposed_depth_m,
         )?;
+        if pose.positions_m.iter().any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+        {
+            return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
+        }
+        let reprojection_px = self.reprojection_px(frame, &pose);
+        Ok((pose, Solved { corrections, legs, upper, reprojection_px }))
+    }
 
-        self.before = self.previous;
-        self.previous = Some(pose);
-        let out = Frame { pose: Some(pose), diagnostics: d };
-        self.last = Some(out);
-        Ok(out)
+    /// RMS pixel distance between the detected joints and the pose's projection.
+    fn reprojection_px(&self, frame: &Pose2, pose: &Pose3) -> f64 {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for j in Joint::ALL {
+            if let Some(k) = frame.get(j) {
+                let e = self
+                    .camera
+                    .project(&pose.get(j))
+                    .map_or(f64::INFINITY, |p| (p - k.pixel()).norm_squared());
+                sum += e;
+                n += 1;
+            }
+        }
+        (sum / n.max(1) as f64).sqrt()
     }
 
     /// Loads `pose` and `frame` into a stage, solves, and writes the result back.

@@ -66,6 +66,19 @@ pub struct Params {
     /// parent (true) rather than the paper's planar back-projection at `d_s`
     /// (false). Default: true (docs/pipeline.md).
     pub ray_initialization: bool,
+    /// Re-initialize instead of warm-starting when the median 2D displacement
+    /// of the joints seen in this and the previous frame exceeds this many
+    /// torso sizes: a cut, or another person taking the detection. `None`:
+    /// never. Default: 1 (docs/reliability.md).
+    pub jump_reinit: Option<f64>,
+    /// When a warm-started frame ends with an RMS reprojection error above this
+    /// many pixels, solve it again from a fresh initialization and keep the
+    /// result that reprojects better. `None`: never. Default: 20
+    /// (docs/reliability.md).
+    pub retry_reprojection_px: Option<f64>,
+    /// Undo left/right label swaps of the 2D detector, per arm and leg chain,
+    /// judged against the previous frame (docs/reliability.md). Default: true.
+    pub swap_correction: bool,
 }
 
 /// Weights of the loss terms of Eq. 21. A weight of zero switches the term off
@@ -135,6 +148,9 @@ impl Default for Params {
             velocity_warm_start: 1.0,
             min_joints: 8,
             ray_initialization: true,
+            jump_reinit: Some(1.5),
+            retry_reprojection_px: Some(20.0),
+            swap_correction: true,
         }
     }
 }
@@ -196,6 +212,16 @@ impl Params {
         }
         if self.max_iterations == 0 {
             return bad("max_iterations", "must be at least 1");
+        }
+        if let Some(j) = self.jump_reinit
+            && !(j.is_finite() && j > 0.0)
+        {
+            return bad("jump_reinit", "must be positive");
+        }
+        if let Some(r) = self.retry_reprojection_px
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return bad("retry_reprojection_px", "must be a non-negative number of pixels");
         }
         let t = &self.terms;
         for (name, w) in [

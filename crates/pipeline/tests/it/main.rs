@@ -3,6 +3,7 @@
 
 mod alloc;
 mod lifting;
+mod robustness;
 
 use camera::{Camera, Intrinsics};
 use skeleton::{Joint, Pose2, Pose3};
