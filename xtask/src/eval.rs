@@ -1,10 +1,16 @@
-//! `cargo xtask eval`: the pipeline on Human3.6M, Eq. 37 MPJPE per action.
+//! `cargo xtask eval`: the paper's tables and figures on Human3.6M.
 //!
-//! A first cut of issue 6: ground-truth 2D (the 3D projected through the real
-//! camera, with or without distortion), seeded pixel noise, or the real Stacked
-//! Hourglass detections (undistorted, then lifted through the pinhole camera);
-//! every camera; the paper's protocol for Eq. 37 (frames whose root depth stays
-//! within `T` of the first frame) and all frames; PA-MPJPE; per-joint errors.
+//! 2D inputs: ground truth (the 3D projected through the real camera, with or
+//! without distortion), seeded pixel noise, or the real Stacked Hourglass
+//! detections (undistorted, then lifted through the pinhole camera); every
+//! camera. Measured: Eq. 37 MPJPE on the paper's kept frames (root depth within
+//! `T` of the first frame) and on all frames, PA-MPJPE, per-joint errors, Eqs.
+//! 30, 31, 32-35 and 36, speed on one thread and on all cores; with flags the
+//! ablation of Figure 16 (`--ablation`), the depth-range sensitivity of Figure
+//! 17 (`--depth-range`, a re-scoring of the same lifted frames) and the
+//! initial-depth sensitivity of Figure 18 (`--initial-depth`, a re-lifting per
+//! `d_s`). The report (`--report OUT.json`) is JSON, Markdown and SVG plots:
+//! `report.rs`.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -16,13 +22,9 @@ use nalgebra::Point3;
 use pipeline::{Lifter, Params};
 use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2};
 
-/// Per action: (MPJPE sum, kept frames, MPJPE sum over all frames, all frames,
-/// PA-MPJPE sum), millimetres.
-type ActionSums = (f64, usize, f64, usize, f64);
-
 /// The 2D input of the evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Input {
+pub(crate) enum Input {
     /// The 3D projected through the real camera, with its distortion.
     Gt,
     /// The 3D projected without distortion.
@@ -44,6 +46,9 @@ struct Options {
     print_lengths: bool,
     report: Option<PathBuf>,
     params: Params,
+    ablation: bool,
+    depth_range: bool,
+    initial_depth: bool,
 }
 
 const PAPER_ACTIONS: [&str; 6] =
@@ -61,6 +66,9 @@ fn parse(args: &[String]) -> Result<Options, String> {
         print_lengths: false,
         report: None,
         params: Params::default(),
+        ablation: false,
+        depth_range: false,
+        initial_depth: false,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -100,6 +108,10 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--gt-init" => o.gt_init = true,
             "--print-lengths" => o.print_lengths = true,
             "--report" => o.report = Some(PathBuf::from(value()?)),
+            "--ablation" => o.ablation = true,
+            "--depth-range" => o.depth_range = true,
+            "--initial-depth" => o.initial_depth = true,
+            "--all-figures" => (o.ablation, o.depth_range, o.initial_depth) = (true, true, true),
             other => return Err(format!("unknown option {other}")),
         }
     }
@@ -192,328 +204,522 @@ fn inputs_2d(
     }))
 }
 
-pub(crate) fn run(args: &[String]) -> Result<(), String> {
-    let o = parse(args)?;
-    let data = Dataset::open(&o.data).map_err(|e| e.to_string())?;
-    let subjects = o.subjects.clone().unwrap_or_else(|| data.subjects());
-    // The detector's Head is the head top; compare it with the mocap head top.
-    let head = if o.input == Input::Sh { HeadPoint::Top } else { HeadPoint::Face };
-    let mut per_action: BTreeMap<String, ActionSums> = BTreeMap::new();
-    let start = std::time::Instant::now();
-    let mut lifted_frames = 0usize;
-    let mut per_joint = [0.0f64; 15];
-    let mut per_joint_n = 0usize;
-    // Eq. 30 per subject, Eq. 31 per subject, Eqs. 32-35 per action (correct, scored).
-    let mut proportion_errors: Vec<(String, f64)> = Vec::new();
-    let mut length_errors: Vec<(String, f64)> = Vec::new();
-    let mut orientation: BTreeMap<String, (usize, usize)> = BTreeMap::new();
-    // Eq. 36 per correction (left leg, right leg, neck, left arm, right arm):
-    // (successes, corrections).
-    let mut corrections = [(0usize, 0usize); 5];
-    // Every lifting job, kept to time them again on all cores.
-    let mut jobs: Vec<(camera::Camera, [f64; 14], Vec<Pose2>)> = Vec::new();
-    let mut lift_seconds = 0.0;
-    for subject in &subjects {
+/// One sequence seen by one camera: the lifting camera, the 2D input and the
+/// truth (model joints, camera frame, metres).
+struct View {
+    action: String,
+    camera: camera::Camera,
+    inputs: Vec<Pose2>,
+    truth: Vec<[Point3<f64>; 15]>,
+}
+
+/// A subject's views, grouped by sequence for Step 1.
+struct SubjectData {
+    name: String,
+    views: Vec<View>,
+    /// Per sequence, the indices of its views.
+    sequences: Vec<Vec<usize>>,
+}
+
+/// Reads every selected sequence and makes its 2D inputs, once.
+fn load(
+    data: &Dataset,
+    o: &Options,
+    subjects: &[String],
+    head: HeadPoint,
+) -> Result<Vec<SubjectData>, String> {
+    let mut out = Vec::new();
+    for subject in subjects {
         let cameras = data.cameras(subject).map_err(|e| e.to_string())?;
-        // Each sequence is read and its 2D inputs made once, for Step 1 and
-        // then for lifting. Step 1 as the paper runs it: proportions from every
-        // action and view of the subject, on the same kind of input.
-        let mut loaded = Vec::new();
+        let mut s = SubjectData { name: subject.clone(), views: Vec::new(), sequences: Vec::new() };
         for entry in
-            data.sequences.iter().filter(|s| &s.subject == subject && o.actions.contains(&s.action))
+            data.sequences.iter().filter(|e| &e.subject == subject && o.actions.contains(&e.action))
         {
             let seq = data.load_sequence(entry).map_err(|e| e.to_string())?;
-            let frames = if o.quick { seq.frames_mm.len().min(200) } else { seq.frames_mm.len() };
-            let mut views = Vec::new();
+            let frames =
+                if o.quick { seq.frames_mm.len().min(QUICK_FRAMES) } else { seq.frames_mm.len() };
+            let mut indices = Vec::new();
             for cam in &cameras {
-                if let Some((camera, v)) =
-                    inputs_2d(&data, o.input, entry, &seq, frames, cam, head)?
-                {
-                    views.push((cam, camera, v));
-                }
-            }
-            loaded.push((entry, seq, frames, views));
-        }
-        let actions_2d: Vec<Vec<&[Pose2]>> = loaded
-            .iter()
-            .map(|(_, _, _, views)| views.iter().map(|(_, _, v)| v.as_slice()).collect())
-            .collect();
-        let props =
-            pipeline::recover_proportions(&actions_2d, &o.params).map_err(|e| e.to_string())?;
-        let mut true_props = None;
-        let mut length_error = (0.0, 0usize);
-        for (entry, seq, frames, views) in loaded {
-            for (cam, camera, inputs) in views {
-                // Truth in the camera frame, metres, in the model's 15 joints.
-                let truth: Vec<[Point3<f64>; 15]> = seq.frames_mm[..frames]
+                let Some((camera, inputs)) =
+                    inputs_2d(data, o.input, entry, &seq, frames, cam, head)?
+                else {
+                    continue;
+                };
+                let truth = seq.frames_mm[..frames]
                     .iter()
                     .map(|f| {
                         model_in_camera_mm(f, cam, head).map(|p| Point3::from(p.coords / 1000.0))
                     })
                     .collect();
-                if true_props.is_none() {
-                    let gt = skeleton::bone_lengths(&truth[0]);
-                    true_props = skeleton::proportions(&gt).ok();
+                indices.push(s.views.len());
+                s.views.push(View { action: entry.action.clone(), camera, inputs, truth });
+            }
+            s.sequences.push(indices);
+        }
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// Per action sums, millimetres.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ActionSums {
+    pub(crate) kept_sum: f64,
+    pub(crate) kept: usize,
+    pub(crate) all_sum: f64,
+    pub(crate) all: usize,
+    pub(crate) pa_sum: f64,
+}
+
+/// Everything one evaluation pass measures.
+#[derive(Debug, Default)]
+pub(crate) struct Scores {
+    pub(crate) per_action: BTreeMap<String, ActionSums>,
+    pub(crate) per_joint: [f64; 15],
+    pub(crate) per_joint_n: usize,
+    /// Per action, (correct, scored) of Eqs. 32-35.
+    pub(crate) orientation: BTreeMap<String, (usize, usize)>,
+    /// Eq. 36 per correction (left leg, right leg, neck, left arm, right arm):
+    /// (successes, corrections).
+    pub(crate) corrections: [(usize, usize); 5],
+    pub(crate) proportion_errors: Vec<(String, f64)>,
+    pub(crate) length_errors: Vec<(String, f64)>,
+    /// Per frame with a pose: (action, |true root depth - first frame's|, m;
+    /// Eq. 37 error, mm), for the depth-range sensitivity.
+    pub(crate) frames: Vec<(u16, f32, f32)>,
+    pub(crate) actions: Vec<String>,
+    pub(crate) lifted_frames: usize,
+    pub(crate) lift_seconds: f64,
+    /// The bone lengths each view was lifted with, in load order.
+    pub(crate) lengths: Vec<[f64; 14]>,
+    pub(crate) reinitialized: usize,
+    pub(crate) gaps: usize,
+    pub(crate) out_of_regime: usize,
+    /// Frames flagged by the lifter's guards (docs/reliability.md).
+    pub(crate) jumps: usize,
+    pub(crate) retried: usize,
+    pub(crate) swapped_arms: usize,
+    pub(crate) swapped_legs: usize,
+    pub(crate) failed: usize,
+    /// RMS reprojection error of every solved frame, pixels.
+    pub(crate) reprojection_px: Vec<f32>,
+}
+
+impl Scores {
+    pub(crate) fn kept_average(&self) -> f64 {
+        let (s, n) =
+            self.per_action.values().fold((0.0, 0), |(s, n), a| (s + a.kept_sum, n + a.kept));
+        s / n.max(1) as f64
+    }
+
+    pub(crate) fn kept_frames(&self) -> usize {
+        self.per_action.values().map(|a| a.kept).sum()
+    }
+
+    pub(crate) fn per_action_kept(&self) -> Vec<(String, f64)> {
+        self.per_action
+            .iter()
+            .map(|(a, v)| (a.clone(), v.kept_sum / v.kept.max(1) as f64))
+            .collect()
+    }
+
+    /// Eq. 37 MPJPE over the frames whose true root depth stays within `t`
+    /// metres of the first frame: (average, per action, frames).
+    pub(crate) fn within(&self, t: f64) -> Within {
+        let mut sums = vec![(0.0f64, 0usize); self.actions.len()];
+        for &(a, d, e) in &self.frames {
+            if f64::from(d) < t {
+                sums[usize::from(a)].0 += f64::from(e);
+                sums[usize::from(a)].1 += 1;
+            }
+        }
+        let (s, n) = sums.iter().fold((0.0, 0), |(s, n), x| (s + x.0, n + x.1));
+        let per = self
+            .actions
+            .iter()
+            .zip(&sums)
+            .map(|(a, (s, n))| (a.clone(), if *n > 0 { s / *n as f64 } else { f64::NAN }))
+            .collect();
+        (s / n.max(1) as f64, per, n)
+    }
+
+    pub(crate) fn orientation_average(&self) -> f64 {
+        let (c, n) = self.orientation.values().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
+        c as f64 / n.max(1) as f64
+    }
+
+    /// Quantiles of the per-frame RMS reprojection error, pixels.
+    pub(crate) fn reprojection_quantiles(&self, qs: &[f64]) -> Vec<f64> {
+        let mut v = self.reprojection_px.clone();
+        v.sort_by(f32::total_cmp);
+        qs.iter()
+            .map(|q| {
+                v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+                    .map_or(0.0, |x| f64::from(*x))
+            })
+            .collect()
+    }
+
+    pub(crate) fn correction_rates(&self) -> [f64; 5] {
+        self.corrections.map(|(ok, n)| ok as f64 / n.max(1) as f64)
+    }
+}
+
+/// MPJPE within a depth range: (average, per action, frames).
+pub(crate) type Within = (f64, Vec<(String, f64)>, usize);
+
+/// How a pass lifts.
+#[derive(Clone, Copy, PartialEq)]
+enum Pass {
+    /// One view after another on this thread, timed (Table 7).
+    Timed,
+    /// Views in parallel, untimed (ablation and sensitivity passes).
+    Parallel,
+}
+
+fn lift_view(
+    view: &View,
+    lengths: [f64; 14],
+    params: &Params,
+    gt_init: bool,
+) -> Result<(Vec<pipeline::Frame>, f64), String> {
+    let mut lifter =
+        Lifter::new(view.camera, lengths, params.clone()).map_err(|e| e.to_string())?;
+    if gt_init {
+        // Diagnostic: start from the true first pose at the supposed scale.
+        let scale = params.supposed_depth_m / view.truth[0][0].z;
+        lifter.seed(Some(skeleton::Pose3 {
+            positions_m: view.truth[0].map(|p| Point3::from(p.coords * scale)),
+        }));
+    }
+    let t = std::time::Instant::now();
+    let out = view
+        .inputs
+        .iter()
+        .map(|f| lifter.lift(f))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    Ok((out, t.elapsed().as_secs_f64()))
+}
+
+/// One evaluation of `params` over every loaded view.
+fn evaluate(
+    loaded: &[SubjectData],
+    params: &Params,
+    o: &Options,
+    pass: Pass,
+    bar: &indicatif::ProgressBar,
+) -> Result<Scores, String> {
+    use rayon::prelude::*;
+    let mut sc = Scores::default();
+    for s in loaded {
+        let actions_2d: Vec<Vec<&[Pose2]>> = s
+            .sequences
+            .iter()
+            .map(|idx| idx.iter().map(|&i| s.views[i].inputs.as_slice()).collect())
+            .collect();
+        let props =
+            pipeline::recover_proportions(&actions_2d, params).map_err(|e| e.to_string())?;
+        if let Some(v) = s.views.first()
+            && let Ok(t) = skeleton::proportions(&skeleton::bone_lengths(&v.truth[0]))
+        {
+            sc.proportion_errors.push((s.name.clone(), proportion_error(&props, &t)));
+        }
+        // Eq. 31: lengths from the first 10 frames of each view of Directions
+        // and Discussion, against the truth in millimetres.
+        let mut length_error = (0.0, 0usize);
+        for v in s.views.iter().filter(|v| v.action == "Directions" || v.action == "Discussion") {
+            if v.inputs.len() < 10 {
+                continue;
+            }
+            if let Ok(spine10) = pipeline::spine_length_at_depth(
+                &v.inputs[..10],
+                &v.camera,
+                params.supposed_depth_m,
+                None,
+            ) {
+                let est: Vec<f64> =
+                    pipeline::bone_lengths(&props, spine10).iter().map(|l| l * 1000.0).collect();
+                let gt: Vec<f64> =
+                    skeleton::bone_lengths(&v.truth[0]).iter().map(|l| l * 1000.0).collect();
+                length_error.0 +=
+                    bone_length_error(&est, &gt, params.supposed_depth_m, v.truth[0][0].z);
+                length_error.1 += 1;
+            }
+        }
+        if length_error.1 > 0 {
+            sc.length_errors.push((s.name.clone(), length_error.0 / length_error.1 as f64));
+        }
+        // Bone lengths per view: the spine at the supposed depth from the
+        // view's own frames (Eq. 5).
+        let lengths: Vec<[f64; 14]> = s
+            .views
+            .iter()
+            .map(|v| {
+                let scale = params.supposed_depth_m / v.truth[0][0].z;
+                if o.gt_lengths {
+                    // Diagnostic: the true lengths, scaled to the supposed depth.
+                    return Ok(skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale));
                 }
-                // Eq. 31: lengths from the first 10 frames of each view of
-                // Directions and Discussion, against the truth in millimetres.
-                if (entry.action == "Directions" || entry.action == "Discussion")
-                    && inputs.len() >= 10
-                    && let Ok(spine10) = pipeline::spine_length_at_depth(
-                        &inputs[..10],
-                        &camera,
-                        o.params.supposed_depth_m,
-                        None,
-                    )
-                {
-                    let est: Vec<f64> = pipeline::bone_lengths(&props, spine10)
-                        .iter()
-                        .map(|l| l * 1000.0)
-                        .collect();
-                    let gt: Vec<f64> =
-                        skeleton::bone_lengths(&truth[0]).iter().map(|l| l * 1000.0).collect();
-                    length_error.0 +=
-                        bone_length_error(&est, &gt, o.params.supposed_depth_m, truth[0][0].z);
-                    length_error.1 += 1;
-                }
-                // The spine at the supposed depth from this view's frames (Eq. 5).
                 let spine = pipeline::spine_length_at_depth(
-                    &inputs,
-                    &camera,
-                    o.params.supposed_depth_m,
-                    o.params.spine_quantile,
+                    &v.inputs,
+                    &v.camera,
+                    params.supposed_depth_m,
+                    params.spine_quantile,
                 )
                 .map_err(|e| e.to_string())?;
-                if o.print_lengths {
-                    let scale = o.params.supposed_depth_m / truth[0][0].z;
-                    let gt = skeleton::bone_lengths(&truth[0]).map(|l| l * scale);
-                    let est = pipeline::bone_lengths(&props, spine);
+                let est = pipeline::bone_lengths(&props, spine);
+                if o.print_lengths && pass == Pass::Timed {
+                    let gt = skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale);
                     let ratios: Vec<String> =
                         (0..14).map(|i| format!("{:.2}", est[i] / gt[i])).collect();
                     eprintln!(
-                        "{} {} cam {}: recovered / true length per bone: {}",
-                        entry.subject,
-                        entry.action,
-                        cam.id,
+                        "{} {}: recovered / true length per bone: {}",
+                        s.name,
+                        v.action,
                         ratios.join(" ")
                     );
                 }
-                let lengths = if o.gt_lengths {
-                    // Diagnostic: the true lengths, scaled to the supposed depth.
-                    let scale = o.params.supposed_depth_m / truth[0][0].z;
-                    skeleton::bone_lengths(&truth[0]).map(|l| l * scale)
-                } else {
-                    pipeline::bone_lengths(&props, spine)
-                };
-                let mut lifter =
-                    Lifter::new(camera, lengths, o.params.clone()).map_err(|e| e.to_string())?;
-                let d0 = truth[0][0].z;
-                if o.gt_init {
-                    // Diagnostic: start from the true first pose at the supposed scale.
-                    let scale = o.params.supposed_depth_m / d0;
-                    lifter.seed(Some(skeleton::Pose3 {
-                        positions_m: truth[0].map(|p| nalgebra::Point3::from(p.coords * scale)),
-                    }));
-                }
-                let t = std::time::Instant::now();
-                let out: Vec<_> = inputs
-                    .iter()
-                    .map(|f| lifter.lift(f))
-                    .collect::<Result<_, _>>()
-                    .map_err(|e| e.to_string())?;
-                lift_seconds += t.elapsed().as_secs_f64();
-                lifted_frames += out.len();
-                for (f, t) in out.iter().zip(&truth) {
-                    let Some(pose) = f.pose else { continue };
-                    let c = &f.diagnostics.corrections;
-                    let scale = t[0].z / o.params.supposed_depth_m;
-                    let root = pose.positions_m[0];
-                    let error = |j: Joint, p: &Point3<f64>| {
-                        ((p - root) * scale - (t[j.index()] - t[0])).norm()
-                    };
-                    for (k, corr) in [c.left_leg, c.right_leg, c.neck, c.left_arm, c.right_arm]
-                        .iter()
-                        .enumerate()
-                    {
-                        if let pipeline_correction::Corrected { previous, .. } = corr {
-                            let old: f64 =
-                                previous.iter().flatten().map(|(j, p)| error(*j, p)).sum();
-                            let new: f64 =
-                                c.moved[k].iter().flatten().map(|(j, p)| error(*j, p)).sum();
-                            corrections[k].1 += 1;
-                            corrections[k].0 += usize::from(new < old);
-                        }
-                    }
-                }
-                jobs.push((camera, *lifter.lengths(), inputs));
-                let o_acc = orientation.entry(entry.action.clone()).or_default();
-                for (f, t) in out.iter().zip(&truth) {
-                    let (fx, scored) = true_orientation(t);
-                    if scored && f.diagnostics.solved {
-                        o_acc.1 += 1;
-                        o_acc.0 += usize::from(fx * f.diagnostics.orientation > 0.0);
-                    }
-                }
-                let acc = per_action.entry(entry.action.clone()).or_default();
-                for (f, t) in out.iter().zip(&truth) {
-                    let Some(pose) = f.pose else { continue };
-                    let e = mpjpe_eq37(&pose.positions_m, t, o.params.supposed_depth_m, t[0].z)
-                        * 1000.0;
-                    acc.2 += e;
-                    acc.3 += 1;
-                    acc.4 += pa_mpjpe(&pose.positions_m, t) * 1000.0;
-                    if (t[0].z - d0).abs() < o.params.depth_threshold_m {
-                        acc.0 += e;
-                        acc.1 += 1;
-                        let scale = t[0].z / o.params.supposed_depth_m;
-                        for j in 1..15 {
-                            let d =
-                                (pose.positions_m[j] - pose.positions_m[0]) * scale - (t[j] - t[0]);
-                            per_joint[j] += d.norm() * 1000.0;
-                        }
-                        per_joint_n += 1;
-                    }
-                }
+                Ok(est)
+            })
+            .collect::<Result<_, String>>()?;
+        let lifted: Vec<(Vec<pipeline::Frame>, f64)> = match pass {
+            Pass::Timed => s
+                .views
+                .iter()
+                .zip(&lengths)
+                .map(|(v, l)| {
+                    let r = lift_view(v, *l, params, o.gt_init);
+                    bar.inc(1);
+                    r
+                })
+                .collect::<Result<_, _>>()?,
+            Pass::Parallel => s
+                .views
+                .par_iter()
+                .zip(&lengths)
+                .map(|(v, l)| {
+                    let r = lift_view(v, *l, params, o.gt_init);
+                    bar.inc(1);
+                    r
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        sc.lengths.extend_from_slice(&lengths);
+        for (view, (out, seconds)) in s.views.iter().zip(&lifted) {
+            sc.lift_seconds += seconds;
+            score_view(&mut sc, view, out, params);
+        }
+    }
+    Ok(sc)
+}
+
+/// Adds one lifted view to the scores.
+fn score_view(sc: &mut Scores, view: &View, out: &[pipeline::Frame], params: &Params) {
+    let action = match sc.actions.iter().position(|a| *a == view.action) {
+        Some(i) => i,
+        None => {
+            sc.actions.push(view.action.clone());
+            sc.actions.len() - 1
+        }
+    };
+    sc.lifted_frames += out.len();
+    let d0 = view.truth[0][0].z;
+    let acc = sc.per_action.entry(view.action.clone()).or_default();
+    let o_acc = sc.orientation.entry(view.action.clone()).or_default();
+    for (f, t) in out.iter().zip(&view.truth) {
+        let d = &f.diagnostics;
+        sc.reinitialized += usize::from(d.reinitialized);
+        sc.gaps += usize::from(d.gap);
+        sc.out_of_regime += usize::from(d.solved && !d.in_regime);
+        sc.jumps += usize::from(d.jump);
+        sc.retried += usize::from(d.retried);
+        sc.swapped_arms += usize::from(d.swaps[0]);
+        sc.swapped_legs += usize::from(d.swaps[1]);
+        sc.failed += usize::from(d.failed);
+        if d.solved && f.pose.is_some() {
+            sc.reprojection_px.push(d.reprojection_px as f32);
+        }
+        let (fx, scored) = true_orientation(t);
+        if scored && d.solved {
+            o_acc.1 += 1;
+            o_acc.0 += usize::from(fx * d.orientation > 0.0);
+        }
+        let Some(pose) = f.pose else { continue };
+        let scale = t[0].z / params.supposed_depth_m;
+        let root = pose.positions_m[0];
+        let error = |j: Joint, p: &Point3<f64>| ((p - root) * scale - (t[j.index()] - t[0])).norm();
+        let c = &d.corrections;
+        for (k, corr) in
+            [c.left_leg, c.right_leg, c.neck, c.left_arm, c.right_arm].iter().enumerate()
+        {
+            if let pipeline_correction::Corrected { previous, .. } = corr {
+                let old: f64 = previous.iter().flatten().map(|(j, p)| error(*j, p)).sum();
+                let new: f64 = c.moved[k].iter().flatten().map(|(j, p)| error(*j, p)).sum();
+                sc.corrections[k].1 += 1;
+                sc.corrections[k].0 += usize::from(new < old);
             }
         }
-        if let Some(t) = true_props {
-            proportion_errors.push((subject.clone(), proportion_error(&props, &t)));
+        let e = mpjpe_eq37(&pose.positions_m, t, params.supposed_depth_m, t[0].z) * 1000.0;
+        acc.all_sum += e;
+        acc.all += 1;
+        acc.pa_sum += pa_mpjpe(&pose.positions_m, t) * 1000.0;
+        let change = (t[0].z - d0).abs();
+        sc.frames.push((action as u16, change as f32, e as f32));
+        if change < params.depth_threshold_m {
+            acc.kept_sum += e;
+            acc.kept += 1;
+            for j in 1..15 {
+                let d = (pose.positions_m[j] - root) * scale - (t[j] - t[0]);
+                sc.per_joint[j] += d.norm() * 1000.0;
+            }
+            sc.per_joint_n += 1;
         }
-        if length_error.1 > 0 {
-            length_errors.push((subject.clone(), length_error.0 / length_error.1 as f64));
-        }
     }
-    // The same jobs on all cores (rayon), lifting alone.
-    let t = std::time::Instant::now();
-    {
-        use rayon::prelude::*;
-        let params = &o.params;
-        let lifted: usize = jobs
-            .par_iter()
-            .map(|(camera, lengths, inputs)| {
-                Lifter::new(*camera, *lengths, params.clone())
-                    .map(|mut l| inputs.iter().filter(|f| l.lift(f).is_ok()).count())
-                    .unwrap_or(0)
-            })
-            .sum();
-        debug_assert_eq!(lifted, lifted_frames);
+}
+
+/// The ablation of Figure 16: the loss terms of Eq. 21, then the corrections
+/// of Section 3.3, added one by one to `base` (all of them is `base`).
+fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
+    let mut p = base.clone();
+    p.terms.bone_length = 0.0;
+    p.terms.orientation = 0.0;
+    p.terms.shoulder_hip = 0.0;
+    p.terms.leg_suppression = 0.0;
+    p.terms.arm_suppression = 0.0;
+    p.corrections.legs = false;
+    p.corrections.neck = false;
+    p.corrections.arms = false;
+    let mut steps = vec![("E_R", p.clone())];
+    p.terms.bone_length = base.terms.bone_length;
+    steps.push(("+E_L", p.clone()));
+    p.terms.orientation = base.terms.orientation;
+    p.terms.shoulder_hip = base.terms.shoulder_hip;
+    steps.push(("+E_O", p.clone()));
+    p.terms.leg_suppression = base.terms.leg_suppression;
+    steps.push(("+E_leg", p.clone()));
+    p.terms.arm_suppression = base.terms.arm_suppression;
+    steps.push(("+E_arm", p.clone()));
+    p.corrections.legs = base.corrections.legs;
+    steps.push(("+R_leg", p.clone()));
+    p.corrections.neck = base.corrections.neck;
+    p.corrections.arms = base.corrections.arms;
+    steps.push(("+R_up", p));
+    steps
+}
+
+/// Depth ranges `T` of Figure 17, metres.
+const DEPTH_RANGES_M: [f64; 8] = [0.3, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0];
+/// Supposed initial depths `d_s` of Figure 18, metres.
+const INITIAL_DEPTHS_M: [f64; 7] = [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0];
+/// Frames per sequence with `--quick`.
+const QUICK_FRAMES: usize = 200;
+
+pub(crate) fn run(args: &[String]) -> Result<(), String> {
+    use std::io::IsTerminal;
+    let o = parse(args)?;
+    let start = std::time::Instant::now();
+    let data = Dataset::open(&o.data).map_err(|e| e.to_string())?;
+    let subjects = o.subjects.clone().unwrap_or_else(|| data.subjects());
+    // The detector's Head is the head top; compare it with the mocap head top.
+    let head = if o.input == Input::Sh { HeadPoint::Top } else { HeadPoint::Face };
+    let loaded = load(&data, &o, &subjects, head)?;
+    let views: usize = loaded.iter().map(|s| s.views.len()).sum();
+    if views == 0 {
+        return Err(format!(
+            "{}: no sequence matches the subjects and actions asked for",
+            o.data.display()
+        ));
     }
-    let all_threads_seconds = t.elapsed().as_secs_f64();
-    println!(
-        "| action | MPJPE Eq. 37, kept frames (mm) | kept / all frames | MPJPE all frames | PA-MPJPE | orientation accuracy (Eq. 34) |"
-    );
-    println!("|---|---|---|---|---|---|");
-    let (mut s, mut n, mut sa, mut na, mut pa) = (0.0, 0, 0.0, 0, 0.0);
-    for (action, (e, k, ea, ka, p)) in &per_action {
-        let (oc, on) = orientation.get(action).copied().unwrap_or((0, 0));
-        println!(
-            "| {action} | {:.1} | {k} / {ka} | {:.1} | {:.1} | {:.3} |",
-            e / (*k).max(1) as f64,
-            ea / (*ka).max(1) as f64,
-            p / (*ka).max(1) as f64,
-            oc as f64 / on.max(1) as f64
-        );
-        (s, n, sa, na, pa) = (s + e, n + k, sa + ea, na + ka, pa + p);
-    }
-    let (oc, on) = orientation.values().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
-    println!(
-        "| average (frame-weighted) | {:.1} | {n} / {na} | {:.1} | {:.1} | {:.3} |",
-        s / n.max(1) as f64,
-        sa / na.max(1) as f64,
-        pa / na.max(1) as f64,
-        oc as f64 / on.max(1) as f64
-    );
-    let joints: Vec<String> = Joint::ALL[1..]
-        .iter()
-        .map(|j| format!("{} {:.0}", j.name(), per_joint[j.index()] / per_joint_n.max(1) as f64))
-        .collect();
-    println!("per joint (mm, kept frames): {}", joints.join(", "));
-    let list = |v: &[(String, f64)], digits: usize| {
-        v.iter().map(|(s, e)| format!("{s} {e:.digits$}")).collect::<Vec<_>>().join(", ")
+    let passes = 2
+        + if o.ablation { ablation_steps(&o.params).len() } else { 0 }
+        + if o.initial_depth { INITIAL_DEPTHS_M.len() } else { 0 };
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new((passes * views) as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
     };
-    println!("bone proportion error (Eq. 30, spine = 1): {}", list(&proportion_errors, 3));
-    println!(
-        "bone length error (Eq. 31, first 10 frames of each view of Directions and Discussion, mm): {}",
-        list(&length_errors, 1)
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:>16} {bar:40} {pos}/{len} sequence-cameras {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    println!(
-        "lifted {lifted_frames} frames in {lift_seconds:.2} s of lifting ({:.0} frames/s, one thread); {:.1} s in all",
-        lifted_frames as f64 / lift_seconds.max(1e-9),
-        start.elapsed().as_secs_f64()
-    );
-    let names = ["left_leg", "right_leg", "neck", "left_arm", "right_arm"];
-    let rates: Vec<f64> =
-        corrections.iter().map(|(ok, n)| *ok as f64 / (*n).max(1) as f64).collect();
-    let counts: Vec<String> =
-        names.iter().zip(&corrections).map(|(name, (ok, n))| format!("{name} {ok}/{n}")).collect();
-    println!("correction success (Eq. 36): {}", counts.join(", "));
-    println!(
-        "{:.0} frames/s on all cores ({} threads)",
-        lifted_frames as f64 / all_threads_seconds.max(1e-9),
-        rayon::current_num_threads()
-    );
-    if let Some(path) = &o.report {
-        let per = |f: &dyn Fn(&ActionSums) -> f64| -> serde_json::Value {
-            per_action
-                .iter()
-                .map(|(a, v)| (a.clone(), serde_json::json!(f(v))))
-                .collect::<serde_json::Map<_, _>>()
-                .into()
-        };
-        let weighted = |num: f64, den: usize| num / den.max(1) as f64;
-        let (e_sum, k_sum, ea_sum, ka_sum, pa_sum) =
-            per_action.values().fold((0.0, 0, 0.0, 0, 0.0), |(a, b, c, d, e), v| {
-                (a + v.0, b + v.1, c + v.2, d + v.3, e + v.4)
-            });
-        let mean =
-            |v: &[(String, f64)]| v.iter().map(|(_, e)| e).sum::<f64>() / v.len().max(1) as f64;
-        let by_subject = |v: &[(String, f64)]| -> serde_json::Value {
-            v.iter()
-                .map(|(s, e)| (s.clone(), serde_json::json!(e)))
-                .collect::<serde_json::Map<_, _>>()
-                .into()
-        };
-        let orientation_per: serde_json::Map<_, _> = orientation
-            .iter()
-            .map(|(a, (c, n))| (a.clone(), serde_json::json!(*c as f64 / (*n).max(1) as f64)))
-            .collect();
-        let (oc, on) = orientation.values().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
-        let mapping: serde_json::Map<_, _> = [Joint::Neck, Joint::Head, Joint::Waist]
-            .iter()
-            .map(|j| {
-                let layout =
-                    if o.input == Input::Sh { Layout::StackedHourglass16 } else { Layout::H36m17 };
-                (j.name().to_string(), serde_json::json!(layout.describe(*j, head)))
-            })
-            .collect();
-        let report = serde_json::json!({
-            "input": format!("{:?}", o.input),
-            "subjects": subjects,
-            "frames_total": lifted_frames,
-            "frames_evaluated": k_sum,
-            "mpjpe_mm": { "per_action": per(&|v| v.0 / v.1.max(1) as f64), "average": weighted(e_sum, k_sum) },
-            "mpjpe_all_frames_mm": { "per_action": per(&|v| v.2 / v.3.max(1) as f64), "average": weighted(ea_sum, ka_sum) },
-            "pa_mpjpe_mm": { "per_action": per(&|v| v.4 / v.3.max(1) as f64), "average": weighted(pa_sum, ka_sum) },
-            "proportion_error": { "per_subject": by_subject(&proportion_errors), "average": mean(&proportion_errors) },
-            "bone_length_error_mm": { "per_subject": by_subject(&length_errors), "average": mean(&length_errors) },
-            "orientation_accuracy": { "per_action": orientation_per, "average": oc as f64 / on.max(1) as f64 },
-            "correction_success": {
-                "left_leg": rates[0], "right_leg": rates[1], "neck": rates[2], "left_arm": rates[3], "right_arm": rates[4],
-                "average": rates.iter().sum::<f64>() / rates.len() as f64,
-                "corrections": names.iter().zip(&corrections).map(|(n, (_, c))| (n.to_string(), serde_json::json!(c))).collect::<serde_json::Map<_, _>>(),
-            },
-            "fps_single_thread": lifted_frames as f64 / lift_seconds.max(1e-9),
-            "fps_all_threads": lifted_frames as f64 / all_threads_seconds.max(1e-9),
-            "joint_mapping": mapping,
-            "params": o.params.to_ron().unwrap_or_default(),
+    bar.set_message("lifting");
+    let main = evaluate(&loaded, &o.params, &o, Pass::Timed, &bar)?;
+    // The same lifting on all cores (rayon), timed alone.
+    bar.set_message("all cores");
+    let all_threads_seconds = {
+        use rayon::prelude::*;
+        let jobs: Vec<(&View, &[f64; 14])> =
+            loaded.iter().flat_map(|s| &s.views).zip(&main.lengths).collect();
+        let t = std::time::Instant::now();
+        jobs.par_iter().for_each(|(v, l)| {
+            let _ = lift_view(v, **l, &o.params, o.gt_init);
+            bar.inc(1);
         });
-        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        let tmp = path.with_extension("json.tmp");
-        std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
-        println!("report written to {}", path.display());
+        t.elapsed().as_secs_f64()
+    };
+    let ablation = if o.ablation {
+        let mut out = Vec::new();
+        for (name, p) in ablation_steps(&o.params) {
+            bar.set_message(format!("ablation {name}"));
+            out.push((name, evaluate(&loaded, &p, &o, Pass::Parallel, &bar)?));
+        }
+        Some(out)
+    } else {
+        None
+    };
+    let initial_depth = if o.initial_depth {
+        let mut out = Vec::new();
+        for d in INITIAL_DEPTHS_M {
+            bar.set_message(format!("d_s = {d} m"));
+            let p = Params { supposed_depth_m: d, ..o.params.clone() };
+            out.push((d, evaluate(&loaded, &p, &o, Pass::Parallel, &bar)?));
+        }
+        Some(out)
+    } else {
+        None
+    };
+    bar.finish_and_clear();
+    let summary = Summary {
+        input: o.input,
+        subjects: &subjects,
+        head,
+        main: &main,
+        fps_single: main.lifted_frames as f64 / main.lift_seconds.max(1e-9),
+        fps_all: main.lifted_frames as f64 / all_threads_seconds.max(1e-9),
+        ablation: ablation.as_deref(),
+        depth_range: o
+            .depth_range
+            .then(|| DEPTH_RANGES_M.iter().map(|&t| (t, main.within(t))).collect()),
+        initial_depth: initial_depth.as_deref(),
+        params: &o.params,
+        quick: o.quick,
+    };
+    print!("{}", crate::report::markdown(&summary, None));
+    println!("{:.1} s in all", start.elapsed().as_secs_f64());
+    if let Some(path) = &o.report {
+        crate::report::write(&summary, path)?;
+        println!("report written to {} (and its .md and .svg files)", path.display());
     }
     Ok(())
+}
+
+/// What the report shows.
+pub(crate) struct Summary<'a> {
+    pub(crate) input: Input,
+    pub(crate) subjects: &'a [String],
+    pub(crate) head: HeadPoint,
+    pub(crate) main: &'a Scores,
+    pub(crate) fps_single: f64,
+    pub(crate) fps_all: f64,
+    pub(crate) ablation: Option<&'a [(&'static str, Scores)]>,
+    /// Per `T`: (average, per action, frames).
+    pub(crate) depth_range: Option<Vec<(f64, Within)>>,
+    pub(crate) initial_depth: Option<&'a [(f64, Scores)]>,
+    pub(crate) params: &'a Params,
+    pub(crate) quick: bool,
 }
 
 /// The keys an evaluation report must have (issue 6), as JSON pointers.
@@ -575,4 +781,65 @@ pub(crate) fn check_report(args: &[String]) -> Result<(), String> {
     }
     println!("{path}: every key present, {} numbers, all finite", all.len());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ablation_starts_from_reprojection_alone_and_ends_at_the_base() {
+        let base = Params::default();
+        let steps = ablation_steps(&base);
+        let names: Vec<&str> = steps.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, ["E_R", "+E_L", "+E_O", "+E_leg", "+E_arm", "+R_leg", "+R_up"]);
+        let first = &steps[0].1;
+        assert_eq!(first.terms.reprojection, base.terms.reprojection);
+        assert_eq!(
+            [
+                first.terms.bone_length,
+                first.terms.orientation,
+                first.terms.leg_suppression,
+                first.terms.arm_suppression
+            ],
+            [0.0; 4]
+        );
+        assert!(!first.corrections.legs && !first.corrections.neck && !first.corrections.arms);
+        assert_eq!(steps.last().unwrap().1, base);
+        // Each step changes something.
+        for w in steps.windows(2) {
+            assert_ne!(w[0].1, w[1].1, "{} -> {}", w[0].0, w[1].0);
+        }
+    }
+
+    #[test]
+    fn depth_ranges_rescore_the_frames_within_each_range() {
+        let sc = Scores {
+            actions: vec!["A".into(), "B".into()],
+            frames: vec![(0, 0.1, 10.0), (0, 0.4, 30.0), (1, 0.2, 20.0), (1, 1.5, 100.0)],
+            ..Scores::default()
+        };
+        let (avg, per, n) = sc.within(0.3);
+        assert_eq!(n, 2);
+        assert!((avg - 15.0).abs() < 1e-9);
+        assert_eq!(per, vec![("A".to_string(), 10.0), ("B".to_string(), 20.0)]);
+        let (avg, _, n) = sc.within(2.0);
+        assert_eq!(n, 4);
+        assert!((avg - 40.0).abs() < 1e-9);
+        // An action without a frame in range has no value, not zero.
+        let (_, per, _) = sc.within(0.15);
+        assert!(per[1].1.is_nan());
+    }
+
+    #[test]
+    fn options_parse_the_figure_flags_and_refuse_unknown_ones() {
+        let args = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let o = parse(&args(&["--data", "x", "--all-figures"])).unwrap();
+        assert!(o.ablation && o.depth_range && o.initial_depth);
+        let o = parse(&args(&["--data", "x", "--depth-range", "--input", "noise:2"])).unwrap();
+        assert!(!o.ablation && o.depth_range && o.input == Input::Noise(2.0));
+        assert!(parse(&args(&["--data", "x", "--figures"])).is_err());
+        assert!(parse(&args(&["--quick"])).is_err());
+        assert!(parse(&args(&["--data", "x", "--input", "noise:-1"])).is_err());
+    }
 }

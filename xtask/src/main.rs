@@ -17,6 +17,9 @@ use std::process::{Command, ExitCode};
 mod eval;
 mod fixtures;
 mod layers;
+mod paper;
+mod plot;
+mod report;
 #[cfg(test)]
 mod tidy;
 
@@ -54,8 +57,12 @@ tasks:
            fail if an eval report misses a key or holds a non-finite number
   eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole|sh|noise:SIGMA]
            [--params P.ron] [--quick] [--report OUT.json]
+           [--ablation] [--depth-range] [--initial-depth] [--all-figures]
            [--gt-lengths] [--gt-init] [--print-lengths]
-           lift Human3.6M and print Eq. 37 MPJPE per action and joint;
+           lift Human3.6M and print the paper's tables beside ours (Markdown);
+           --report writes OUT.json, OUT.md and OUT-*.svg plots;
+           --ablation (Figure 16), --depth-range (Figure 17), --initial-depth
+           (Figure 18) add the paper's figures;
            --gt-lengths and --gt-init use the true bone lengths or first pose
            (diagnostics), --print-lengths prints recovered / true bone lengths";
 
