@@ -483,27 +483,16 @@ fn evaluate(
                 Ok(est)
             })
             .collect::<Result<_, String>>()?;
+        let job = |(v, l): (&View, &[f64; 14])| {
+            let r = lift_view(v, *l, params, o.gt_init);
+            bar.inc(1);
+            r
+        };
         let lifted: Vec<(Vec<pipeline::Frame>, f64)> = match pass {
-            Pass::Timed => s
-                .views
-                .iter()
-                .zip(&lengths)
-                .map(|(v, l)| {
-                    let r = lift_view(v, *l, params, o.gt_init);
-                    bar.inc(1);
-                    r
-                })
-                .collect::<Result<_, _>>()?,
-            Pass::Parallel => s
-                .views
-                .par_iter()
-                .zip(&lengths)
-                .map(|(v, l)| {
-                    let r = lift_view(v, *l, params, o.gt_init);
-                    bar.inc(1);
-                    r
-                })
-                .collect::<Result<_, _>>()?,
+            Pass::Timed => s.views.iter().zip(&lengths).map(job).collect::<Result<_, _>>()?,
+            Pass::Parallel => {
+                s.views.par_iter().zip(&lengths).map(job).collect::<Result<_, _>>()?
+            }
         };
         sc.lengths.extend_from_slice(&lengths);
         for (view, (out, seconds)) in s.views.iter().zip(&lifted) {
