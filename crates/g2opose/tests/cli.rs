@@ -667,3 +667,57 @@ fn every_bad_input_gets_one_line_an_exit_code_and_no_output() {
     assert_eq!(r.status.code(), Some(1));
     assert!(stderr(&r).contains("cannot write"), "{}", stderr(&r));
 }
+
+#[test]
+fn height_sets_the_metric_scale_without_changing_the_projection() {
+    let dir = scratch("height");
+    let own = json!({
+        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000],
+        "frames": poses(30).iter().map(|p| {
+            Value::Array(p.joints.iter().map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9]))).collect())
+        }).collect::<Vec<_>>(),
+    });
+    let input = dir.join("own.json");
+    write(&input, &own);
+    let lift = |extra: &[&str]| {
+        let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-q"];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<Value>(&o.stdout).unwrap()
+    };
+    let plain = lift(&[]);
+    let tall = lift(&["--height", "1.9"]);
+    assert_eq!(plain["scale"]["kind"], "supposed_depth");
+    assert_eq!(tall["scale"]["kind"], "height");
+    let lengths = |v: &Value| -> Vec<f64> {
+        v["bone_lengths_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let k = lengths(&tall)[0] / lengths(&plain)[0];
+    for (a, b) in lengths(&plain).iter().zip(lengths(&tall)) {
+        assert!((b / a - k).abs() < 1e-9, "every bone scales alike");
+    }
+    // Ankle to Head plus a tenth for the feet and the crown is the height
+    // (pipeline::lengths_for_height).
+    let l = lengths(&tall);
+    let chain = l[Joint::LeftAnkle.index() - 1]
+        + l[Joint::LeftKnee.index() - 1]
+        + l[0]
+        + l[Joint::Head.index() - 1];
+    assert!((1.1 * chain - 1.9).abs() < 1e-6, "height {}", 1.1 * chain);
+    // Scaled about the camera centre: every joint's ray is unchanged.
+    for f in [0, 15, 29] {
+        let (a, b) = (joints_of(&plain, f), joints_of(&tall, f));
+        for j in 0..15 {
+            let (pa, pb) = (&a[3 * j..3 * j + 3], &b[3 * j..3 * j + 3]);
+            assert!((pb[2] / pa[2] - k).abs() < 1e-9);
+            assert!(
+                (pa[0] / pa[2] - pb[0] / pb[2]).abs() < 1e-12
+                    && (pa[1] / pa[2] - pb[1] / pb[2]).abs() < 1e-12
+            );
+        }
+    }
+    let o = run(&["lift", "-i", input.to_str().unwrap(), "--height", "12"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--height 12"), "{}", stderr(&o));
+}
