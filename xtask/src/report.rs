@@ -18,10 +18,6 @@ fn paper_or_dash(x: Option<f64>) -> String {
     x.map_or_else(|| "–".to_string(), f1)
 }
 
-fn subject_list(v: &[(String, f64)], digits: usize) -> String {
-    v.iter().map(|(s, e)| format!("{s} {e:.digits$}")).collect::<Vec<_>>().join(", ")
-}
-
 fn mean(v: &[(String, f64)]) -> f64 {
     v.iter().map(|(_, e)| e).sum::<f64>() / v.len().max(1) as f64
 }
@@ -77,19 +73,34 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
     }
     let detected = s.input == Input::Sh;
     let _ = writeln!(out, "| metric | ours | paper |\n|---|---|---|");
+    let (props, lengths) = if detected {
+        (&paper::PROPORTION_DETECTED_PER_SUBJECT, &paper::LENGTH_DETECTED_PER_SUBJECT)
+    } else {
+        (&paper::PROPORTION_GT_PER_SUBJECT, &paper::LENGTH_GT_PER_SUBJECT)
+    };
+    let with_paper = |v: &[(String, f64)], table: &[(&str, f64)], digits: usize| {
+        v.iter()
+            .map(|(s, e)| match paper::per_subject(table, s) {
+                Some(p) => format!("{s} {e:.digits$} ({p:.digits$})"),
+                None => format!("{s} {e:.digits$}"),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let _ = writeln!(
         out,
-        "| bone proportion error, Eq. 30 (Tables 2-3) | {} (average {:.3}) | {:.3} ({}) |",
-        subject_list(&m.proportion_errors, 3),
+        "| bone proportion error, Eq. 30 (Tables 2-3; the paper's per subject in brackets) | {} (average {:.3}) | {:.3} ({}) |",
+        with_paper(&m.proportion_errors, props, 3),
         mean(&m.proportion_errors),
         if detected { paper::PROPORTION_ERROR_DETECTED } else { paper::PROPORTION_ERROR_GT },
         if detected { "CPN detections" } else { "GT 2D" }
     );
     let _ = writeln!(
         out,
-        "| bone length error, Eq. 31, mm (Table 4; first 10 frames of each view of Directions, Discussion) | {} (average {:.1}) | – |",
-        subject_list(&m.length_errors, 1),
-        mean(&m.length_errors)
+        "| bone length error, Eq. 31, mm (Table 4; first 10 frames of each view of Directions, Discussion) | {} (average {:.1}) | {:.1} |",
+        with_paper(&m.length_errors, lengths, 1),
+        mean(&m.length_errors),
+        if detected { paper::LENGTH_ERROR_DETECTED_MM } else { paper::LENGTH_ERROR_GT_MM }
     );
     let _ = writeln!(
         out,
@@ -282,6 +293,7 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
             "correction_success": Value::Object(paper::CORRECTION_SUCCESS.iter().map(|(a, v)| (a.to_string(), json!(v))).collect()),
             "orientation_accuracy": { "gt": paper::ORIENTATION_GT, "detected": paper::ORIENTATION_DETECTED },
             "proportion_error": { "gt": paper::PROPORTION_ERROR_GT, "detected": paper::PROPORTION_ERROR_DETECTED },
+            "bone_length_error_mm": { "gt": paper::LENGTH_ERROR_GT_MM, "detected": paper::LENGTH_ERROR_DETECTED_MM },
             "fps": paper::FPS,
         },
     });
