@@ -43,6 +43,7 @@ struct Options {
     quick: bool,
     gt_lengths: bool,
     gt_init: bool,
+    oracle_branches: bool,
     print_lengths: bool,
     report: Option<PathBuf>,
     params: Params,
@@ -63,6 +64,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         quick: false,
         gt_lengths: false,
         gt_init: false,
+        oracle_branches: false,
         print_lengths: false,
         report: None,
         params: Params::default(),
@@ -106,6 +108,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--quick" => o.quick = true,
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
+            "--oracle-branches" => o.oracle_branches = true,
             "--print-lengths" => o.print_lengths = true,
             "--report" => o.report = Some(PathBuf::from(value()?)),
             "--ablation" => o.ablation = true,
@@ -497,14 +500,49 @@ fn evaluate(
         sc.lengths.extend_from_slice(&lengths);
         for (view, (out, seconds)) in s.views.iter().zip(&lifted) {
             sc.lift_seconds += seconds;
-            score_view(&mut sc, view, out, params);
+            score_view(&mut sc, view, out, params, o.oracle_branches);
         }
     }
     Ok(sc)
 }
 
 /// Adds one lifted view to the scores.
-fn score_view(sc: &mut Scores, view: &View, out: &[pipeline::Frame], params: &Params) {
+/// Diagnostic (`--oracle-branches`): every joint, parent first, moved to
+/// whichever of the two points on its camera ray at its lifted bone length
+/// from its (possibly moved) parent is closer to the truth, after Eq. 37's
+/// alignment. The error left is what the rays and lengths allow with every
+/// depth branch chosen right.
+fn oracle_branches(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], d_s: f64) -> skeleton::Pose3 {
+    use camera::{Intersections, Ray};
+    let scale = t[0].z / d_s;
+    let mut out = *pose;
+    for j in &Joint::ALL[1..] {
+        let Some(parent) = j.parent() else { continue };
+        let length = (pose.get(*j) - pose.get(parent)).norm();
+        let Some(ray) = Ray::through(&pose.get(*j)) else { continue };
+        let base = out.get(parent);
+        let root = out.positions_m[0];
+        let error = |p: &Point3<f64>| ((p - root) * scale - (t[j.index()] - t[0])).norm();
+        let best = match ray.sphere_intersections(&base, length) {
+            Intersections::Two(a, b) => {
+                let (a, b) = (ray.at(a), ray.at(b));
+                if error(&a) <= error(&b) { a } else { b }
+            }
+            Intersections::One(a) => ray.at(a),
+            Intersections::None => pose.get(*j),
+        };
+        out.positions_m[j.index()] = best;
+    }
+    out
+}
+
+fn score_view(
+    sc: &mut Scores,
+    view: &View,
+    out: &[pipeline::Frame],
+    params: &Params,
+    oracle: bool,
+) {
     let action = match sc.actions.iter().position(|a| *a == view.action) {
         Some(i) => i,
         None => {
@@ -535,6 +573,7 @@ fn score_view(sc: &mut Scores, view: &View, out: &[pipeline::Frame], params: &Pa
             o_acc.0 += usize::from(fx * d.orientation > 0.0);
         }
         let Some(pose) = f.pose else { continue };
+        let pose = if oracle { oracle_branches(&pose, t, params.supposed_depth_m) } else { pose };
         let scale = t[0].z / params.supposed_depth_m;
         let root = pose.positions_m[0];
         let error = |j: Joint, p: &Point3<f64>| ((p - root) * scale - (t[j.index()] - t[0])).norm();
@@ -799,6 +838,26 @@ mod tests {
         for w in steps.windows(2) {
             assert_ne!(w[0].1, w[1].1, "{} -> {}", w[0].0, w[1].0);
         }
+    }
+
+    #[test]
+    fn the_branch_oracle_undoes_depth_flips_and_keeps_rays_and_lengths() {
+        let truth = pipeline::synthetic::frame(40, 5.0);
+        let t = truth.positions_m;
+        let mut flipped = truth;
+        for j in [Joint::LeftWrist, Joint::RightAnkle, Joint::Head] {
+            let parent = j.parent().unwrap();
+            flipped.positions_m[j.index()] =
+                camera::dual_point(&truth.get(j), &truth.get(parent)).unwrap();
+        }
+        assert!(mpjpe_eq37(&flipped.positions_m, &t, 5.0, t[0].z) > 0.01);
+        let back = oracle_branches(&flipped, &t, 5.0);
+        for j in Joint::ALL {
+            assert!((back.get(j) - truth.get(j)).norm() < 1e-9, "{}", j.name());
+        }
+        // Already right: nothing moves.
+        let same = oracle_branches(&truth, &t, 5.0);
+        assert!(same.positions_m.iter().zip(&t).all(|(a, b)| (a - b).norm() < 1e-9));
     }
 
     #[test]
