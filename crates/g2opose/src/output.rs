@@ -195,6 +195,11 @@ fn swing(from: &Vector3<f64>, to: &Vector3<f64>) -> Rotation3<f64> {
     }
 }
 
+/// The nodes whose parent is node `i`, in order.
+fn children(nodes: &[Node], i: usize) -> impl Iterator<Item = usize> + '_ {
+    (0..nodes.len()).filter(move |&c| nodes[c].parent == Some(i))
+}
+
 /// Per node, the local rotation that poses `pose` (camera frame) on the rest
 /// skeleton of `nodes`; also the root position in the BVH world.
 pub(crate) fn pose_rotations(nodes: &[Node], pose: &Pose3) -> (Vector3<f64>, Vec<Rotation3<f64>>) {
@@ -204,14 +209,13 @@ pub(crate) fn pose_rotations(nodes: &[Node], pose: &Pose3) -> (Vector3<f64>, Vec
     let mut local = vec![Rotation3::identity(); nodes.len()];
     for (i, node) in nodes.iter().enumerate() {
         let parent = node.parent.map_or(Rotation3::identity(), |q| global[q]);
-        let children: Vec<usize> =
-            (0..nodes.len()).filter(|&c| nodes[c].parent == Some(i)).collect();
+        let mut kids = children(nodes, i);
         let g = match node.name {
             "Waist" => triad(&(p(Neck) - p(Waist)), &(p(LeftHip) - p(RightHip))),
             "Neck" => triad(&(p(Head) - p(Neck)), &(p(LeftShoulder) - p(RightShoulder))),
-            _ => match children.as_slice() {
-                [c] => {
-                    let child = &nodes[*c];
+            _ => match (kids.next(), kids.next()) {
+                (Some(c), None) => {
+                    let child = &nodes[c];
                     let from = parent * child.rest;
                     swing(&from, &(p(child.joint) - p(node.joint))) * parent
                 }
@@ -270,8 +274,7 @@ fn write_node(s: &mut String, nodes: &[Node], i: usize, depth: usize) {
     } else {
         let _ = writeln!(s, "{pad}  CHANNELS 3 Zrotation Yrotation Xrotation");
     }
-    let children: Vec<usize> = (0..nodes.len()).filter(|&c| nodes[c].parent == Some(i)).collect();
-    if children.is_empty() {
+    if children(nodes, i).next().is_none() {
         // A short end segment along the bone, so viewers draw the last bone.
         let end = n.rest.try_normalize(1e-12).unwrap_or_else(Vector3::y) * 0.05;
         let _ = writeln!(
@@ -280,7 +283,7 @@ fn write_node(s: &mut String, nodes: &[Node], i: usize, depth: usize) {
             end.x, end.y, end.z
         );
     }
-    for c in children {
+    for c in children(nodes, i) {
         write_node(s, nodes, c, depth + 1);
     }
     let _ = writeln!(s, "{pad}}}");
