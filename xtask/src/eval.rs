@@ -274,6 +274,23 @@ pub(crate) struct ActionSums {
     pub(crate) pa_sum: f64,
 }
 
+impl ActionSums {
+    /// Eq. 37 MPJPE over the kept frames, mm.
+    pub(crate) fn kept_mm(&self) -> f64 {
+        self.kept_sum / self.kept.max(1) as f64
+    }
+
+    /// Eq. 37 MPJPE over all frames, mm.
+    pub(crate) fn all_mm(&self) -> f64 {
+        self.all_sum / self.all.max(1) as f64
+    }
+
+    /// PA-MPJPE over all frames, mm.
+    pub(crate) fn pa_mm(&self) -> f64 {
+        self.pa_sum / self.all.max(1) as f64
+    }
+}
+
 /// Everything one evaluation pass measures.
 #[derive(Debug, Default)]
 pub(crate) struct Scores {
@@ -320,10 +337,7 @@ impl Scores {
     }
 
     pub(crate) fn per_action_kept(&self) -> Vec<(String, f64)> {
-        self.per_action
-            .iter()
-            .map(|(a, v)| (a.clone(), v.kept_sum / v.kept.max(1) as f64))
-            .collect()
+        self.per_action.iter().map(|(a, v)| (a.clone(), v.kept_mm())).collect()
     }
 
     /// Eq. 37 MPJPE over the frames whose true root depth stays within `t`

@@ -46,12 +46,12 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         let _ = writeln!(
             out,
             "| {action} | {:.1} | {} | {} / {} | {:.1} | {:.1} | {:.3} |",
-            a.kept_sum / a.kept.max(1) as f64,
+            a.kept_mm(),
             paper_or_dash(paper::mpjpe(action)),
             a.kept,
             a.all,
-            a.all_sum / a.all.max(1) as f64,
-            a.pa_sum / a.all.max(1) as f64,
+            a.all_mm(),
+            a.pa_mm(),
             oc as f64 / on.max(1) as f64
         );
     }
@@ -257,15 +257,16 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
                 .collect(),
         ),
     );
+    let q = m.reprojection_quantiles(&[0.5, 0.9, 0.99, 1.0]);
     let mut report = json!({
         "input": format!("{:?}", s.input),
         "subjects": s.subjects,
         "quick": s.quick,
         "frames_total": m.lifted_frames,
         "frames_evaluated": m.kept_frames(),
-        "mpjpe_mm": { "per_action": per(&|v| v.kept_sum / v.kept.max(1) as f64), "average": m.kept_average() },
-        "mpjpe_all_frames_mm": { "per_action": per(&|v| v.all_sum / v.all.max(1) as f64), "average": weighted(&|v| (v.all_sum, v.all)) },
-        "pa_mpjpe_mm": { "per_action": per(&|v| v.pa_sum / v.all.max(1) as f64), "average": weighted(&|v| (v.pa_sum, v.all)) },
+        "mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::kept_mm), "average": m.kept_average() },
+        "mpjpe_all_frames_mm": { "per_action": per(&crate::eval::ActionSums::all_mm), "average": weighted(&|v| (v.all_sum, v.all)) },
+        "pa_mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::pa_mm), "average": weighted(&|v| (v.pa_sum, v.all)) },
         "per_joint_mm": Value::Object(Joint::ALL[1..].iter().map(|j| (j.name().to_string(), json!(m.per_joint[j.index()] / m.per_joint_n.max(1) as f64))).collect()),
         "proportion_error": { "per_subject": by_subject(&m.proportion_errors), "average": mean(&m.proportion_errors) },
         "bone_length_error_mm": { "per_subject": by_subject(&m.length_errors), "average": mean(&m.length_errors) },
@@ -283,7 +284,7 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "guards": {
             "jumps": m.jumps, "retried": m.retried, "swapped_arms": m.swapped_arms,
             "swapped_legs": m.swapped_legs, "failed": m.failed,
-            "reprojection_px": { "median": m.reprojection_quantiles(&[0.5])[0], "p90": m.reprojection_quantiles(&[0.9])[0], "p99": m.reprojection_quantiles(&[0.99])[0], "max": m.reprojection_quantiles(&[1.0])[0] },
+            "reprojection_px": { "median": q[0], "p90": q[1], "p99": q[2], "max": q[3] },
         },
         "joint_mapping": Value::Object(mapping(s).into_iter().collect()),
         "params": s.params.to_ron().unwrap_or_default(),
@@ -354,12 +355,7 @@ fn curves(rows: &[(String, &Scores)]) -> Vec<(String, Vec<f64>)> {
             (
                 a.clone(),
                 rows.iter()
-                    .map(|(_, s)| {
-                        s.per_action_kept()
-                            .iter()
-                            .find(|(b, _)| b == a)
-                            .map_or(f64::NAN, |(_, v)| *v)
-                    })
+                    .map(|(_, s)| s.per_action.get(a).map_or(f64::NAN, |v| v.kept_mm()))
                     .collect(),
             )
         })
