@@ -9,9 +9,8 @@
 use std::path::{Path, PathBuf};
 
 use camera::Camera;
-use nalgebra::Point2;
 use serde_json::Value;
-use skeleton::{HeadPoint, Joint, Keypoint, Layout, NUM_JOINTS, Pose2, RawKeypoint};
+use skeleton::{HeadPoint, Layout, Pose2, RawKeypoint};
 
 use crate::camera_file::CameraFile;
 use crate::error::Error;
@@ -58,77 +57,20 @@ impl Format {
     }
 }
 
-/// The keypoint layout of an input: a detector's, or the model's 15 joints.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum InputLayout {
-    /// A detector's or dataset's layout.
-    Layout(Layout),
-    /// The 15 joints of the model, in [`Joint::ALL`] order.
-    Model,
-}
+/// Every layout by the name the own format uses.
+const LAYOUT_TAGS: [(&str, Layout); 8] = [
+    ("g2opose15", Layout::Model15),
+    ("coco17", Layout::Coco17),
+    ("body25", Layout::OpenPoseBody25),
+    ("coco18", Layout::OpenPoseCoco18),
+    ("mediapipe33", Layout::MediaPipe33),
+    ("halpe26", Layout::Halpe26),
+    ("h36m17", Layout::H36m17),
+    ("sh16", Layout::StackedHourglass16),
+];
 
-impl InputLayout {
-    /// Every layout by the name the own format uses.
-    const NAMED: [(&'static str, InputLayout); 8] = [
-        ("g2opose15", InputLayout::Model),
-        ("coco17", InputLayout::Layout(Layout::Coco17)),
-        ("body25", InputLayout::Layout(Layout::OpenPoseBody25)),
-        ("coco18", InputLayout::Layout(Layout::OpenPoseCoco18)),
-        ("mediapipe33", InputLayout::Layout(Layout::MediaPipe33)),
-        ("halpe26", InputLayout::Layout(Layout::Halpe26)),
-        ("h36m17", InputLayout::Layout(Layout::H36m17)),
-        ("sh16", InputLayout::Layout(Layout::StackedHourglass16)),
-    ];
-
-    fn from_tag(tag: &str) -> Option<Self> {
-        Self::NAMED.iter().find(|(n, _)| n.eq_ignore_ascii_case(tag)).map(|(_, l)| *l)
-    }
-
-    /// A readable name.
-    pub(crate) fn name(self) -> &'static str {
-        match self {
-            InputLayout::Layout(l) => l.name(),
-            InputLayout::Model => "g2opose 15 joints",
-        }
-    }
-
-    fn count(self) -> usize {
-        match self {
-            InputLayout::Layout(l) => l.keypoint_count(),
-            InputLayout::Model => NUM_JOINTS,
-        }
-    }
-
-    fn to_pose2(self, keypoints: &[RawKeypoint]) -> Result<Pose2, String> {
-        match self {
-            InputLayout::Layout(l) => {
-                l.to_pose2(keypoints, HeadPoint::Face).map_err(|e| e.to_string())
-            }
-            InputLayout::Model => {
-                if keypoints.len() != NUM_JOINTS {
-                    return Err(format!(
-                        "expected {NUM_JOINTS} keypoints, got {}",
-                        keypoints.len()
-                    ));
-                }
-                let mut pose = Pose2::default();
-                for (j, k) in keypoints.iter().enumerate() {
-                    if k.confidence > 0.0 {
-                        pose.joints[j] = Keypoint::new(Point2::new(k.x, k.y), k.confidence);
-                    }
-                }
-                Ok(pose)
-            }
-        }
-    }
-
-    /// Where each model joint comes from, for the output's record.
-    pub(crate) fn describe(self, joint: Joint) -> String {
-        match self {
-            InputLayout::Layout(l) => l.describe(joint, HeadPoint::Face),
-            InputLayout::Model => joint.name().to_string(),
-        }
-    }
+fn layout_from_tag(tag: &str) -> Option<Layout> {
+    LAYOUT_TAGS.iter().find(|(n, _)| n.eq_ignore_ascii_case(tag)).map(|(_, l)| *l)
 }
 
 /// A read input.
@@ -139,7 +81,7 @@ pub(crate) struct Input {
     /// Its format.
     pub(crate) format: Format,
     /// Its keypoint layout.
-    pub(crate) layout: InputLayout,
+    pub(crate) layout: Layout,
     /// Per frame, the model's joints in pixels (no joint where nobody was seen).
     pub(crate) frames: Vec<Pose2>,
     /// Frame names (OpenPose file names, COCO image ids), where the format has them.
@@ -282,7 +224,7 @@ pub(crate) fn from_value(
 
 /// Frames of raw keypoints of one layout, `None` where nobody was seen.
 struct Raw {
-    layout: InputLayout,
+    layout: Layout,
     frames: Vec<Option<Vec<RawKeypoint>>>,
 }
 
@@ -296,7 +238,7 @@ impl Raw {
                 None => Ok(Pose2::default()),
                 Some(k) => self
                     .layout
-                    .to_pose2(k)
+                    .to_pose2(k, HeadPoint::Face)
                     .map_err(|e| Error::input(path, format!("frame {i}: {e}"))),
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -357,19 +299,12 @@ fn layout_for_count(
     allowed: &[Layout],
     path: &Path,
     what: &str,
-) -> Result<InputLayout, Error> {
-    allowed
-        .iter()
-        .find(|l| l.keypoint_count() == count)
-        .map(|l| InputLayout::Layout(*l))
-        .ok_or_else(|| {
-            let expected: Vec<String> =
-                allowed.iter().map(|l| format!("{} ({})", l.keypoint_count(), l.name())).collect();
-            Error::input(
-                path,
-                format!("{what}: {count} keypoints, expected {}", expected.join(" or ")),
-            )
-        })
+) -> Result<Layout, Error> {
+    allowed.iter().find(|l| l.keypoint_count() == count).copied().ok_or_else(|| {
+        let expected: Vec<String> =
+            allowed.iter().map(|l| format!("{} ({})", l.keypoint_count(), l.name())).collect();
+        Error::input(path, format!("{what}: {count} keypoints, expected {}", expected.join(" or ")))
+    })
 }
 
 fn read_openpose_dir(dir: &Path) -> Result<Input, Error> {
@@ -424,7 +359,7 @@ fn read_openpose_files(path: &Path, docs: &[(PathBuf, Value)]) -> Result<Input, 
                     format!(
                         "{} keypoints, but earlier frames have {}",
                         k.len(),
-                        layout.map_or(0, InputLayout::count)
+                        layout.map_or(0, Layout::keypoint_count)
                     ),
                 ));
             }
@@ -650,7 +585,7 @@ fn read_mediapipe(
         }
         notes.push(format!("landmarks are normalized: scaled to {w}x{h} pixels"));
     }
-    let mut input = Raw { layout: InputLayout::Layout(Layout::MediaPipe33), frames }.into_input(
+    let mut input = Raw { layout: Layout::MediaPipe33, frames }.into_input(
         path,
         Format::Mediapipe,
         Vec::new(),
@@ -707,8 +642,11 @@ fn read_h36m(path: &Path, value: &Value) -> Result<Input, Error> {
             .map_err(|e| Error::input(path, e))?;
         frames.push(Some(k));
     }
-    let mut input = Raw { layout: InputLayout::Layout(Layout::StackedHourglass16), frames }
-        .into_input(path, Format::H36m, Vec::new())?;
+    let mut input = Raw { layout: Layout::StackedHourglass16, frames }.into_input(
+        path,
+        Format::H36m,
+        Vec::new(),
+    )?;
     input.image_size = value.get("image_size").map(|s| image_size_of(path, s)).transpose()?;
     input.fps = fps_of(path, value.get("fps"))?;
     let subject = value.get("subject").and_then(Value::as_str);
@@ -750,8 +688,8 @@ fn read_own(path: &Path, value: &Value) -> Result<Input, Error> {
         .get("layout")
         .and_then(Value::as_str)
         .ok_or_else(|| Error::input(path, "no \"layout\""))?;
-    let layout = InputLayout::from_tag(tag).ok_or_else(|| {
-        let names: Vec<&str> = InputLayout::NAMED.iter().map(|(n, _)| *n).collect();
+    let layout = layout_from_tag(tag).ok_or_else(|| {
+        let names: Vec<&str> = LAYOUT_TAGS.iter().map(|(n, _)| *n).collect();
         Error::input(path, format!("unknown layout {tag:?}; expected one of {}", names.join(", ")))
     })?;
     let list = value
@@ -763,13 +701,13 @@ fn read_own(path: &Path, value: &Value) -> Result<Input, Error> {
         match f {
             Value::Null => frames.push(None),
             Value::Array(points) => {
-                if points.len() != layout.count() {
+                if points.len() != layout.keypoint_count() {
                     return Err(Error::input(
                         path,
                         format!(
                             "frame {i}: {} keypoints, expected {} ({})",
                             points.len(),
-                            layout.count(),
+                            layout.keypoint_count(),
                             layout.name()
                         ),
                     ));
@@ -814,7 +752,9 @@ fn read_own(path: &Path, value: &Value) -> Result<Input, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Point2;
     use proptest::prelude::*;
+    use skeleton::Joint;
 
     fn own_doc() -> String {
         let frame: Vec<String> =

@@ -12,7 +12,7 @@ use pipeline::{
     spine_length_at_depth,
 };
 use serde::{Deserialize, Serialize};
-use skeleton::{Joint, Keypoint, NUM_BONES, NUM_JOINTS, Pose2, Pose3};
+use skeleton::{HeadPoint, Joint, Keypoint, NUM_BONES, NUM_JOINTS, Pose2, Pose3};
 
 use crate::camera_file::CameraFile;
 use crate::error::Error;
@@ -287,7 +287,10 @@ pub(crate) fn lift(
         camera: CameraFile::of(camera),
         joints: Joint::ALL.iter().map(|j| j.name().to_string()).collect(),
         parents: Joint::ALL.iter().map(|j| j.parent().map(Joint::index)).collect(),
-        joint_sources: Joint::ALL.iter().map(|&j| input.layout.describe(j)).collect(),
+        joint_sources: Joint::ALL
+            .iter()
+            .map(|&j| input.layout.describe(j, HeadPoint::Face))
+            .collect(),
         bone_lengths_m: lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
         fps: input.fps,
         lifting_fps: frames.len() as f64 / seconds.max(1e-9),

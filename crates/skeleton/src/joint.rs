@@ -124,7 +124,7 @@ impl Joint {
     }
 }
 
-const NAMES: [&str; NUM_JOINTS] = [
+pub(crate) const NAMES: [&str; NUM_JOINTS] = [
     "Waist",
     "Neck",
     "Head",

@@ -52,6 +52,9 @@ pub enum Layout {
     /// The 16 Stacked Hourglass (MPII) joints of ../shared/data/h36m/detections,
     /// in that folder's storage order.
     StackedHourglass16,
+    /// The model's own 15 joints in [`Joint::ALL`] order (the identity), for
+    /// keypoints that are already in the model's terms.
+    Model15,
 }
 
 /// Where a model joint comes from in a layout.
@@ -65,7 +68,7 @@ pub enum Source {
 
 impl Layout {
     /// Every layout.
-    pub const ALL: [Layout; 7] = [
+    pub const ALL: [Layout; 8] = [
         Layout::Coco17,
         Layout::OpenPoseBody25,
         Layout::OpenPoseCoco18,
@@ -73,6 +76,7 @@ impl Layout {
         Layout::Halpe26,
         Layout::H36m17,
         Layout::StackedHourglass16,
+        Layout::Model15,
     ];
 
     /// The layout's name.
@@ -85,6 +89,7 @@ impl Layout {
             Layout::Halpe26 => "Halpe-26",
             Layout::H36m17 => "Human3.6M 17",
             Layout::StackedHourglass16 => "Stacked Hourglass 16",
+            Layout::Model15 => "g2opose 15 joints",
         }
     }
 
@@ -98,6 +103,7 @@ impl Layout {
             Layout::Halpe26 => &HALPE26,
             Layout::H36m17 => &H36M17,
             Layout::StackedHourglass16 => &SH16,
+            Layout::Model15 => &crate::joint::NAMES,
         }
     }
 
@@ -248,6 +254,23 @@ impl Layout {
                 &[K(1)],
                 &[K(2)],
                 &[K(3)],
+            ],
+            Layout::Model15 => [
+                &[K(0)],
+                &[K(1)],
+                &[K(2)],
+                &[K(3)],
+                &[K(4)],
+                &[K(5)],
+                &[K(6)],
+                &[K(7)],
+                &[K(8)],
+                &[K(9)],
+                &[K(10)],
+                &[K(11)],
+                &[K(12)],
+                &[K(13)],
+                &[K(14)],
             ],
         };
         table[joint.index()]

@@ -135,6 +135,23 @@ fn expected(layout: Layout, head: HeadPoint) -> [Src; 15] {
             K(2),
             K(3),
         ],
+        Layout::Model15 => [
+            K(0),
+            K(1),
+            K(2),
+            K(3),
+            K(4),
+            K(5),
+            K(6),
+            K(7),
+            K(8),
+            K(9),
+            K(10),
+            K(11),
+            K(12),
+            K(13),
+            K(14),
+        ],
     }
 }
 
