@@ -323,6 +323,13 @@ pub(crate) struct Scores {
     pub(crate) failed: usize,
     /// RMS reprojection error of every solved frame, pixels.
     pub(crate) reprojection_px: Vec<f32>,
+    /// Per bone (indexed by its child joint), (frames whose depth side is
+    /// wrong, frames where the side matters): see [`wrong_sides`].
+    pub(crate) wrong_side: [(usize, usize); 15],
+    /// Per subject, the Eq. 37 sums over the kept frames (sum mm, frames).
+    pub(crate) per_subject: BTreeMap<String, (f64, usize)>,
+    /// Head corrections made (`corrections.head_front`).
+    pub(crate) head_flips: usize,
 }
 
 impl Scores {
@@ -330,6 +337,11 @@ impl Scores {
         let (s, n) =
             self.per_action.values().fold((0.0, 0), |(s, n), a| (s + a.kept_sum, n + a.kept));
         s / n.max(1) as f64
+    }
+
+    /// Per subject, Eq. 37 MPJPE over the kept frames, mm.
+    pub(crate) fn per_subject_kept(&self) -> Vec<(String, f64)> {
+        self.per_subject.iter().map(|(k, (s, n))| (k.clone(), s / (*n).max(1) as f64)).collect()
     }
 
     pub(crate) fn kept_frames(&self) -> usize {
@@ -375,6 +387,11 @@ impl Scores {
                     .map_or(0.0, |x| f64::from(*x))
             })
             .collect()
+    }
+
+    /// Per bone (by child joint), the share of frames whose depth side is wrong.
+    pub(crate) fn wrong_side_rates(&self) -> [f64; 15] {
+        self.wrong_side.map(|(w, n)| w as f64 / n.max(1) as f64)
     }
 
     pub(crate) fn correction_rates(&self) -> [f64; 5] {
@@ -514,7 +531,14 @@ fn evaluate(
         sc.lengths.extend_from_slice(&lengths);
         for (view, (out, seconds)) in s.views.iter().zip(&lifted) {
             sc.lift_seconds += seconds;
+            let before =
+                sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
             score_view(&mut sc, view, out, params, o.oracle_branches);
+            let after =
+                sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
+            let e = sc.per_subject.entry(s.name.clone()).or_default();
+            e.0 += after.0 - before.0;
+            e.1 += after.1 - before.1;
         }
     }
     Ok(sc)
@@ -550,6 +574,28 @@ fn oracle_branches(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], d_s: f64) -> s
     out
 }
 
+/// Bones whose child lies farther than this along its camera ray from its
+/// parent than the other way, in the truth, metres: only there does the depth
+/// side of the bone matter for the error (issue 14's diagnostic).
+const SIDE_MATTERS_M: f64 = 0.05;
+
+/// Adds to `counts`, per bone (by child joint), whether the lifted pose puts
+/// the child on the wrong side of its parent along the child's camera ray,
+/// counting only bones whose true along-ray extent exceeds [`SIDE_MATTERS_M`].
+fn wrong_sides(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], counts: &mut [(usize, usize); 15]) {
+    for j in &Joint::ALL[1..] {
+        let Some(parent) = j.parent() else { continue };
+        let ray = t[j.index()].coords.normalize();
+        let truth = (t[j.index()] - t[parent.index()]).dot(&ray);
+        if truth.abs() <= SIDE_MATTERS_M {
+            continue;
+        }
+        let lifted = (pose.get(*j) - pose.get(parent)).dot(&ray);
+        counts[j.index()].1 += 1;
+        counts[j.index()].0 += usize::from(lifted * truth < 0.0);
+    }
+}
+
 fn score_view(
     sc: &mut Scores,
     view: &View,
@@ -578,6 +624,7 @@ fn score_view(
         sc.swapped_arms += usize::from(d.swaps[0]);
         sc.swapped_legs += usize::from(d.swaps[1]);
         sc.failed += usize::from(d.failed);
+        sc.head_flips += usize::from(d.corrections.head.changed());
         if d.solved && f.pose.is_some() {
             sc.reprojection_px.push(d.reprojection_px as f32);
         }
@@ -588,6 +635,7 @@ fn score_view(
         }
         let Some(pose) = f.pose else { continue };
         let pose = if oracle { oracle_branches(&pose, t, params.supposed_depth_m) } else { pose };
+        wrong_sides(&pose, t, &mut sc.wrong_side);
         let scale = t[0].z / params.supposed_depth_m;
         let root = pose.positions_m[0];
         let error = |j: Joint, p: &Point3<f64>| ((p - root) * scale - (t[j.index()] - t[0])).norm();
@@ -665,6 +713,11 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
     let subjects = o.subjects.clone().unwrap_or_else(|| data.subjects());
     // The detector's Head is the head top; compare it with the mocap head top.
     let head = if o.input == Input::Sh { HeadPoint::Top } else { HeadPoint::Face };
+    let mut o = o;
+    if head == HeadPoint::Top {
+        // The Head rule is for a face point (docs/pipeline.md).
+        o.params.corrections.head_front = false;
+    }
     let loaded = load(&data, &o, &subjects, head)?;
     let views: usize = loaded.iter().map(|s| s.views.len()).sum();
     if views == 0 {

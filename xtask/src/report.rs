@@ -155,6 +155,24 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         })
         .collect();
     let _ = writeln!(out, "Per joint (mm, kept frames): {}.\n", joints.join(", "));
+    let subjects: Vec<String> =
+        m.per_subject_kept().iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
+    let _ = writeln!(
+        out,
+        "Per subject (Eq. 37 MPJPE, mm, kept frames): {}; head flips {}.\n",
+        subjects.join(", "),
+        m.head_flips
+    );
+    let rates = m.wrong_side_rates();
+    let sides: Vec<String> = Joint::ALL[1..]
+        .iter()
+        .map(|j| format!("{} {:.0} %", bone_name(*j), 100.0 * rates[j.index()]))
+        .collect();
+    let _ = writeln!(
+        out,
+        "Wrong depth side per bone (all frames with a pose, where the child lies more than 5 cm from its parent along its ray): {}.\n",
+        sides.join(", ")
+    );
     if let Some(steps) = s.ablation {
         out.push_str("## Ablation (Figure 16): loss terms, then corrections, added one by one\n\n");
         table_per_action(
@@ -267,6 +285,8 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::kept_mm), "average": m.kept_average() },
         "mpjpe_all_frames_mm": { "per_action": per(&crate::eval::ActionSums::all_mm), "average": weighted(&|v| (v.all_sum, v.all)) },
         "pa_mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::pa_mm), "average": weighted(&|v| (v.pa_sum, v.all)) },
+        "mpjpe_per_subject_mm": by_subject(&m.per_subject_kept()),
+        "wrong_side": Value::Object(Joint::ALL[1..].iter().map(|j| (bone_name(*j), json!(m.wrong_side_rates()[j.index()]))).collect()),
         "per_joint_mm": Value::Object(Joint::ALL[1..].iter().map(|j| (j.name().to_string(), json!(m.per_joint[j.index()] / m.per_joint_n.max(1) as f64))).collect()),
         "proportion_error": { "per_subject": by_subject(&m.proportion_errors), "average": mean(&m.proportion_errors) },
         "bone_length_error_mm": { "per_subject": by_subject(&m.length_errors), "average": mean(&m.length_errors) },
@@ -457,4 +477,12 @@ pub(crate) fn write(s: &Summary<'_>, path: &Path) -> Result<(), String> {
     write_atomic(&sibling(path, ".md"), &markdown(s, Some(&plots)))?;
     let text = serde_json::to_string_pretty(&json(s)).map_err(|e| e.to_string())?;
     write_atomic(path, &text)
+}
+
+/// A bone named by its parent and child joints, e.g. `Neck-Head`.
+fn bone_name(child: Joint) -> String {
+    match child.parent() {
+        Some(p) => format!("{}-{}", p.name(), child.name()),
+        None => child.name().to_string(),
+    }
 }

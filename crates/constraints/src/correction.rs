@@ -335,3 +335,28 @@ pub fn correct_neck(pose: &mut Pose3, rules: &NeckRules) -> Correction {
         _ => Correction::Kept,
     }
 }
+
+/// The Head correction by the body's front (not in the paper; docs/pipeline.md):
+/// a face point (nose, eyes) lies on the front side of the Neck. When the Head
+/// lies behind the Neck along the body's [`front`] and its depth flip about the
+/// Neck lies farther forward, the flip is adopted. The Head is a leaf of the
+/// skeleton, so the flip moves nothing else, and it keeps the Head's 2D
+/// projection and bone length.
+pub fn correct_head(pose: &mut Pose3) -> Correction {
+    let Some(f) = front(pose) else { return Correction::Kept };
+    let (head, neck) = (pose.get(Joint::Head), pose.get(Joint::Neck));
+    let forward = (head - neck).dot(&f);
+    if forward >= 0.0 {
+        return Correction::Kept;
+    }
+    match dual_point(&head, &neck) {
+        Some(flipped) if (flipped - neck).dot(&f) > forward => {
+            pose.positions_m[Joint::Head.index()] = flipped;
+            Correction::Corrected {
+                candidate: Candidate::FlipEnd,
+                previous: [Some((Joint::Head, head)), None],
+            }
+        }
+        _ => Correction::Kept,
+    }
+}

@@ -11,15 +11,15 @@
 //! paper's cost (docs/constraints.md), with analytic Jacobians.
 //! [`orientation_score`] is Eq. 11 on a 2D pose; [`correct_leg`],
 //! [`correct_arm`] and [`correct_neck`] are Section 3.3's searches, and each says
-//! what it changed.
+//! what it changed; [`correct_head`] puts a face point in front of the Neck.
 //!
 //! This crate does not build the per-frame graph or run the solver; that is the
 //! pipeline's job.
 #![warn(clippy::print_stdout, clippy::print_stderr, clippy::unwrap_used)]
 
 pub use crate::correction::{
-    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_leg,
-    correct_neck, front, is_arm_reversed, is_leg_reversed, neck_confidence,
+    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_head,
+    correct_leg, correct_neck, front, is_arm_reversed, is_leg_reversed, neck_confidence,
 };
 pub use crate::edges::{
     BoneLength, DepthOrder, JointVertex, LegSuppression, MIN_DEPTH, Reprojection,

@@ -3,8 +3,8 @@
 use camera::{Camera, Intersections, Ray};
 use constraints::{
     ArmRules, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
-    OrientationWeights, Reprojection, ShoulderHipParallel, Side, correct_arm, correct_leg,
-    correct_neck, orientation_score,
+    OrientationWeights, Reprojection, ShoulderHipParallel, Side, correct_arm, correct_head,
+    correct_leg, correct_neck, orientation_score,
 };
 use graphopt::{
     Derivatives, Edge, EdgeId, Graph, Information, Jacobians, LinearSolver, VertexId, Vertices,
@@ -48,6 +48,9 @@ pub struct Corrections {
     pub left_arm: Correction,
     /// Right arm.
     pub right_arm: Correction,
+    /// Head, after the upper-body solve (`Params::corrections.head_front`; not
+    /// in the paper, and not among `moved`).
+    pub head: Correction,
 }
 
 impl Default for Corrections {
@@ -59,6 +62,7 @@ impl Default for Corrections {
             neck: Correction::Kept,
             left_arm: Correction::Kept,
             right_arm: Correction::Kept,
+            head: Correction::Kept,
         }
     }
 }
@@ -551,6 +555,12 @@ impl Lifter {
         d.reprojection_px = s.reprojection_px;
         self.before = if d.reinitialized { None } else { self.previous };
         self.previous = Some(pose);
+        // The Head rule shapes the output only: the warm start keeps the
+        // solver's Head, so that a flip does not become a velocity.
+        let mut pose = pose;
+        if self.params.corrections.head_front {
+            d.corrections.head = correct_head(&mut pose);
+        }
         let out = Frame { pose: Some(pose), diagnostics: d };
         self.last = Some(out);
         Ok(out)

@@ -127,6 +127,10 @@ pub struct Corrections {
     pub neck_margin: f64,
     /// Arms, 3.3.2 (2). Default: on.
     pub arms: bool,
+    /// After the upper-body solve, put the Head on the front side of the Neck
+    /// ([`constraints::correct_head`]; not in the paper). Right for a face point
+    /// (`HeadPoint::Face`), the default Head (docs/pipeline.md). Default: on.
+    pub head_front: bool,
 }
 
 impl Default for Params {
@@ -172,7 +176,7 @@ impl Default for Terms {
 
 impl Default for Corrections {
     fn default() -> Self {
-        Self { legs: true, neck: true, neck_margin: 0.0, arms: true }
+        Self { legs: true, neck: true, neck_margin: 0.0, arms: true, head_front: true }
     }
 }
 

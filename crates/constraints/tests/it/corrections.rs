@@ -3,8 +3,8 @@
 
 use camera::dual_point;
 use constraints::{
-    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_leg,
-    correct_neck, front, is_arm_reversed, is_leg_reversed,
+    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_head,
+    correct_leg, correct_neck, front, is_arm_reversed, is_leg_reversed,
 };
 use nalgebra::Point3;
 use skeleton::{Joint, Pose3};
@@ -175,4 +175,31 @@ fn degenerate_poses_are_left_alone() {
     assert_eq!(correct_leg(&mut p, Side::Left, &LegRules::default()), Correction::Kept);
     assert_eq!(correct_arm(&mut p, Side::Right, &ArmRules::default()), Correction::Kept);
     assert_eq!(correct_neck(&mut p, &NeckRules::default()), Correction::Kept);
+}
+
+#[test]
+fn the_head_rule_puts_a_face_point_in_front_of_the_neck_and_keeps_its_ray() {
+    let mut flipped = 0;
+    for yaw in [-60.0, -20.0, 0.0, 30.0, 75.0] {
+        let mut p = pose(Stance { yaw_deg: yaw, ..Stance::default() });
+        let (neck, f) = (p.get(Joint::Neck), front(&p).unwrap());
+        let up = p.get(Joint::Neck) - p.get(Joint::Waist);
+        let face = neck + 0.35 * up + 0.1 * f;
+        p.positions_m[Joint::Head.index()] = face;
+        let right = p;
+        // In front already: kept.
+        assert_eq!(correct_head(&mut p), Correction::Kept, "yaw {yaw}");
+        same_pose(&p, &right, 0.0);
+        // Its depth flip about the Neck, behind it: flipped back, pixel kept.
+        let behind = dual_point(&face, &neck).unwrap();
+        if (behind - neck).dot(&f) >= 0.0 {
+            continue; // the two solutions are both in front: nothing to decide
+        }
+        p.positions_m[Joint::Head.index()] = behind;
+        assert!(correct_head(&mut p).changed(), "yaw {yaw}");
+        same_pose(&p, &right, 1e-9);
+        same_pixels(&right, &p);
+        flipped += 1;
+    }
+    assert!(flipped >= 3, "only {flipped} poses had a head behind the neck to flip");
 }
