@@ -44,6 +44,8 @@ struct Options {
     gt_lengths: bool,
     gt_init: bool,
     oracle_branches: bool,
+    oracle_floor: Option<f64>,
+    per_clip: bool,
     print_lengths: bool,
     report: Option<PathBuf>,
     params: Params,
@@ -65,6 +67,8 @@ fn parse(args: &[String]) -> Result<Options, String> {
         gt_lengths: false,
         gt_init: false,
         oracle_branches: false,
+        oracle_floor: None,
+        per_clip: false,
         print_lengths: false,
         report: None,
         params: Params::default(),
@@ -106,9 +110,13 @@ fn parse(args: &[String]) -> Result<Options, String> {
                 o.params = Params::from_ron(&text).map_err(|e| format!("{path}: {e}"))?;
             }
             "--quick" => o.quick = true,
+            "--per-clip" => o.per_clip = true,
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
             "--oracle-branches" => o.oracle_branches = true,
+            "--oracle-floor" => {
+                o.oracle_floor = Some(value()?.parse().map_err(|_| "--oracle-floor DEGREES")?)
+            }
             "--print-lengths" => o.print_lengths = true,
             "--report" => o.report = Some(PathBuf::from(value()?)),
             "--ablation" => o.ablation = true,
@@ -214,6 +222,10 @@ struct View {
     camera: camera::Camera,
     inputs: Vec<Pose2>,
     truth: Vec<[Point3<f64>; 15]>,
+    /// The world's up (H36M world z) in the camera frame, for the scene diagnostics.
+    up: nalgebra::Vector3<f64>,
+    /// The floor (world z = 0) in the camera frame: `up . X = floor_m`, metres.
+    floor_m: f64,
 }
 
 /// A subject's views, grouped by sequence for Step 1.
@@ -254,8 +266,20 @@ fn load(
                         model_in_camera_mm(f, cam, head).map(|p| Point3::from(p.coords / 1000.0))
                     })
                     .collect();
+                let origin = cam.camera_from_world_mm.transform_point(&Point3::origin());
+                let up = (cam.camera_from_world_mm.transform_point(&Point3::new(0.0, 0.0, 1000.0))
+                    - origin)
+                    .normalize();
+                let floor_m = up.dot(&origin.coords) / 1000.0;
                 indices.push(s.views.len());
-                s.views.push(View { action: entry.action.clone(), camera, inputs, truth });
+                s.views.push(View {
+                    action: entry.action.clone(),
+                    camera,
+                    inputs,
+                    truth,
+                    up,
+                    floor_m,
+                });
             }
             s.sequences.push(indices);
         }
@@ -328,6 +352,9 @@ pub(crate) struct Scores {
     pub(crate) wrong_side: [(usize, usize); 15],
     /// Per subject, the Eq. 37 sums over the kept frames (sum mm, frames).
     pub(crate) per_subject: BTreeMap<String, (f64, usize)>,
+    /// Per joint, the summed signed and absolute depth (camera z) error, mm.
+    pub(crate) depth_bias: [f64; 15],
+    pub(crate) depth_abs: [f64; 15],
     /// Head corrections made (`corrections.head_front`).
     pub(crate) head_flips: usize,
 }
@@ -457,6 +484,10 @@ fn evaluate(
         if let Some(v) = s.views.first()
             && let Ok(t) = skeleton::proportions(&skeleton::bone_lengths(&v.truth[0]))
         {
+            if o.print_lengths && pass == Pass::Timed {
+                let t: Vec<String> = t.iter().map(|x| format!("{x:.3}")).collect();
+                eprintln!("{}: true proportions: {}", s.name, t.join(" "));
+            }
             sc.proportion_errors.push((s.name.clone(), proportion_error(&props, &t)));
         }
         // Eq. 31: lengths from the first 10 frames of each view of Directions
@@ -502,6 +533,13 @@ fn evaluate(
                     params.spine_quantile,
                 )
                 .map_err(|e| e.to_string())?;
+                // Per clip, as the command line does: Step 1 from this view alone.
+                let props = if o.per_clip {
+                    pipeline::recover_proportions(&[[v.inputs.as_slice()]], params)
+                        .map_err(|e| e.to_string())?
+                } else {
+                    props
+                };
                 let est = pipeline::bone_lengths(&props, spine);
                 if o.print_lengths && pass == Pass::Timed {
                     let gt = skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale);
@@ -533,6 +571,14 @@ fn evaluate(
             sc.lift_seconds += seconds;
             let before =
                 sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
+            let floored;
+            let out = match o.oracle_floor {
+                Some(pitch_error) => {
+                    floored = oracle_floor(view, out, params, pitch_error);
+                    &floored
+                }
+                None => out,
+            };
             score_view(&mut sc, view, out, params, o.oracle_branches);
             let after =
                 sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
@@ -572,6 +618,38 @@ fn oracle_branches(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], d_s: f64) -> s
         out.positions_m[j.index()] = best;
     }
     out
+}
+
+/// Diagnostic (`--oracle-floor PITCH_ERROR_DEG`): each frame's legs re-chosen
+/// by `pipeline::scene::choose_legs` against the true floor, moved to the
+/// lifted root's true height and tilted by the given pitch error.
+fn oracle_floor(
+    view: &View,
+    out: &[pipeline::Frame],
+    params: &Params,
+    pitch_error_deg: f64,
+) -> Vec<pipeline::Frame> {
+    let tilt = nalgebra::Rotation3::from_axis_angle(
+        &nalgebra::Vector3::x_axis(),
+        pitch_error_deg.to_radians(),
+    );
+    let up = nalgebra::Unit::new_normalize(tilt * view.up);
+    out.iter()
+        .zip(&view.truth)
+        .map(|(f, t)| {
+            let mut f = *f;
+            if let Some(pose) = &mut f.pose {
+                let k = t[0].z / params.supposed_depth_m;
+                let root_height = (view.up.dot(&t[0].coords) - view.floor_m) / k;
+                let floor = pipeline::scene::Floor {
+                    up,
+                    offset: up.dot(&pose.positions_m[0].coords) - root_height,
+                };
+                pipeline::scene::choose_legs(pose, &floor, &pipeline::scene::LegChoice::default());
+            }
+            f
+        })
+        .collect()
 }
 
 /// Bones whose child lies farther than this along its camera ray from its
@@ -662,6 +740,8 @@ fn score_view(
             for j in 1..15 {
                 let d = (pose.positions_m[j] - root) * scale - (t[j] - t[0]);
                 sc.per_joint[j] += d.norm() * 1000.0;
+                sc.depth_bias[j] += d.z * 1000.0;
+                sc.depth_abs[j] += d.z.abs() * 1000.0;
             }
             sc.per_joint_n += 1;
         }
@@ -953,6 +1033,9 @@ mod tests {
         assert!(o.ablation && o.depth_range && o.initial_depth);
         let o = parse(&args(&["--data", "x", "--depth-range", "--input", "noise:2"])).unwrap();
         assert!(!o.ablation && o.depth_range && o.input == Input::Noise(2.0));
+        let o = parse(&args(&["--data", "x", "--per-clip", "--oracle-floor", "2.5"])).unwrap();
+        assert!(o.per_clip && o.oracle_floor == Some(2.5));
+        assert!(parse(&args(&["--data", "x", "--oracle-floor", "up"])).is_err());
         assert!(parse(&args(&["--data", "x", "--figures"])).is_err());
         assert!(parse(&args(&["--quick"])).is_err());
         assert!(parse(&args(&["--data", "x", "--input", "noise:-1"])).is_err());

@@ -163,6 +163,23 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         subjects.join(", "),
         m.head_flips
     );
+    let depth: Vec<String> = Joint::ALL[1..]
+        .iter()
+        .map(|j| {
+            let n = m.per_joint_n.max(1) as f64;
+            format!(
+                "{} {:+.0}/{:.0}",
+                j.name(),
+                m.depth_bias[j.index()] / n,
+                m.depth_abs[j.index()] / n
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "Depth error per joint, mean signed / mean absolute (mm, kept frames, positive: too far): {}.\n",
+        depth.join(", ")
+    );
     let rates = m.wrong_side_rates();
     let sides: Vec<String> = Joint::ALL[1..]
         .iter()
@@ -286,6 +303,10 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "mpjpe_all_frames_mm": { "per_action": per(&crate::eval::ActionSums::all_mm), "average": weighted(&|v| (v.all_sum, v.all)) },
         "pa_mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::pa_mm), "average": weighted(&|v| (v.pa_sum, v.all)) },
         "mpjpe_per_subject_mm": by_subject(&m.per_subject_kept()),
+        "depth_error_mm": Value::Object(Joint::ALL[1..].iter().map(|j| {
+            let n = m.per_joint_n.max(1) as f64;
+            (j.name().to_string(), json!({ "signed": m.depth_bias[j.index()] / n, "absolute": m.depth_abs[j.index()] / n }))
+        }).collect()),
         "wrong_side": Value::Object(Joint::ALL[1..].iter().map(|j| (bone_name(*j), json!(m.wrong_side_rates()[j.index()]))).collect()),
         "per_joint_mm": Value::Object(Joint::ALL[1..].iter().map(|j| (j.name().to_string(), json!(m.per_joint[j.index()] / m.per_joint_n.max(1) as f64))).collect()),
         "proportion_error": { "per_subject": by_subject(&m.proportion_errors), "average": mean(&m.proportion_errors) },

@@ -105,7 +105,8 @@ pub(crate) struct FrameDiagnostics {
     pub(crate) depth_change_m: f64,
     /// Orientation score of Eq. 11 (positive: facing the camera).
     pub(crate) orientation: f64,
-    /// Corrections made: any of `left_leg right_leg neck left_arm right_arm`.
+    /// Corrections made: any of `left_leg right_leg neck left_arm right_arm`
+    /// (the paper's), `head left_ankle right_ankle` (docs/pipeline.md).
     pub(crate) corrections: Vec<String>,
     /// Final costs of the leg and upper-body solves.
     pub(crate) cost: [f64; 2],
@@ -126,6 +127,14 @@ impl FrameDiagnostics {
         .iter()
         .filter(|(_, c)| c.changed())
         .map(|(n, _)| (*n).to_string())
+        .chain(c.head.changed().then(|| "head".to_string()))
+        .chain(
+            ["left_ankle", "right_ankle"]
+                .iter()
+                .zip(c.ankles)
+                .filter(|(_, moved)| *moved)
+                .map(|(n, _)| (*n).to_string()),
+        )
         .collect();
         Self {
             solved: d.solved,

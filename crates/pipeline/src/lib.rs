@@ -34,6 +34,7 @@ pub use crate::proportions::{
     bone_lengths, lengths_for_height, recover_proportions, spine_length_at_depth,
 };
 
+pub mod scene;
 pub mod synthetic;
 
 mod batch;

@@ -51,6 +51,9 @@ pub struct Corrections {
     /// Head, after the upper-body solve (`Params::corrections.head_front`; not
     /// in the paper, and not among `moved`).
     pub head: Correction,
+    /// Left and right ankle moved to their deeper solution
+    /// (`Params::corrections.ankle_deeper`; not in the paper).
+    pub ankles: [bool; 2],
 }
 
 impl Default for Corrections {
@@ -63,6 +66,7 @@ impl Default for Corrections {
             left_arm: Correction::Kept,
             right_arm: Correction::Kept,
             head: Correction::Kept,
+            ankles: [false; 2],
         }
     }
 }
@@ -555,11 +559,16 @@ impl Lifter {
         d.reprojection_px = s.reprojection_px;
         self.before = if d.reinitialized { None } else { self.previous };
         self.previous = Some(pose);
-        // The Head rule shapes the output only: the warm start keeps the
-        // solver's Head, so that a flip does not become a velocity.
+        // The Head and ankle rules shape the output only: the warm start keeps
+        // the solver's joints, so that a flip does not become a velocity.
         let mut pose = pose;
         if self.params.corrections.head_front {
             d.corrections.head = correct_head(&mut pose);
+        }
+        if self.params.corrections.ankle_deeper {
+            for (k, a) in [Joint::LeftAnkle, Joint::RightAnkle].into_iter().enumerate() {
+                d.corrections.ankles[k] = crate::scene::deeper_leaf(&mut pose, a);
+            }
         }
         let out = Frame { pose: Some(pose), diagnostics: d };
         self.last = Some(out);

@@ -44,6 +44,10 @@ pub struct Params {
     /// Average each bone's proportion with its mirror (the human skeleton is
     /// symmetric). Default: true.
     pub symmetric_proportions: bool,
+    /// Raise limb proportions to anthropometric lower bounds (Winter's segment
+    /// lengths with a margin; not in the paper): a clip that never shows a limb
+    /// side-on foreshortens it in every frame (docs/pipeline.md). Default: on.
+    pub proportion_bounds: bool,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -131,6 +135,13 @@ pub struct Corrections {
     /// ([`constraints::correct_head`]; not in the paper). Right for a face point
     /// (`HeadPoint::Face`), the default Head (docs/pipeline.md). Default: on.
     pub head_front: bool,
+    /// After the solves, put each ankle on the deeper of its two solutions about
+    /// its knee (not in the paper): a camera above the knees sees the shin
+    /// running away from it. On Human3.6M's ground truth the ankle lies deeper
+    /// than its knee in 80-92 % of the frames where the side matters, where the
+    /// lifter alone got 69 % right (docs/pipeline.md). Wrong for a camera at
+    /// floor level looking up. Default: on.
+    pub ankle_deeper: bool,
 }
 
 impl Default for Params {
@@ -142,6 +153,7 @@ impl Default for Params {
             proportion_outlier: 0.5,
             proportion_ratio_of_maxima: true,
             symmetric_proportions: true,
+            proportion_bounds: true,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -176,7 +188,14 @@ impl Default for Terms {
 
 impl Default for Corrections {
     fn default() -> Self {
-        Self { legs: true, neck: true, neck_margin: 0.0, arms: true, head_front: true }
+        Self {
+            legs: true,
+            neck: true,
+            neck_margin: 0.0,
+            arms: true,
+            head_front: true,
+            ankle_deeper: true,
+        }
     }
 }
 

@@ -87,7 +87,55 @@ where
             s[b.index()] = 0.5 * (copy[b.index()] + copy[b.mirror().index()]);
         }
     }
+    if params.proportion_bounds {
+        anthropometric_bounds(&mut s);
+    }
     Ok(s)
+}
+
+/// Lower bounds on limb proportions, each `(bone, reference, ratio)`: bone >=
+/// ratio x reference, with the reference `None` for the spine (proportion 1).
+///
+/// From Winter's segment lengths as fractions of the standing height `H`
+/// (D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th ed.,
+/// 2009, Figure 4.1): thigh 0.245 H, shank 0.246 H, upper arm 0.186 H, forearm
+/// 0.146 H, hip joint to shoulder 0.288 H. The ratios are those of the table
+/// with a margin for other people and for other keypoint definitions: thigh and
+/// shin within 10 % of each other, the upper arm at least 0.95 of the forearm
+/// and the forearm at least 0.75 of the upper arm, the thigh and shin at least
+/// 0.75 of the spine (Winter: 0.85), the upper arm 0.5 (0.65) and the forearm
+/// 0.4 (0.51). None binds for the true proportions of any Human3.6M subject.
+/// 2D lengths only ever underestimate a bone (foreshortening), so the bounds
+/// only raise: they catch a limb that one clip never shows side-on.
+const LIMB_BOUNDS: [(Joint, Option<Joint>, f64); 16] = {
+    use Joint::*;
+    [
+        (LeftKnee, None, 0.75),
+        (RightKnee, None, 0.75),
+        (LeftAnkle, None, 0.75),
+        (RightAnkle, None, 0.75),
+        (LeftElbow, None, 0.5),
+        (RightElbow, None, 0.5),
+        (LeftWrist, None, 0.4),
+        (RightWrist, None, 0.4),
+        (LeftKnee, Some(LeftAnkle), 0.9),
+        (RightKnee, Some(RightAnkle), 0.9),
+        (LeftAnkle, Some(LeftKnee), 0.9),
+        (RightAnkle, Some(RightKnee), 0.9),
+        (LeftElbow, Some(LeftWrist), 0.95),
+        (RightElbow, Some(RightWrist), 0.95),
+        (LeftWrist, Some(LeftElbow), 0.75),
+        (RightWrist, Some(RightElbow), 0.75),
+    ]
+};
+
+/// Raises limb proportions to [`LIMB_BOUNDS`] (bones named by their child joint).
+fn anthropometric_bounds(s: &mut [f64; NUM_BONES]) {
+    let bone = |j: Joint| j.index() - 1;
+    for (b, reference, ratio) in LIMB_BOUNDS {
+        let r = reference.map_or(1.0, |r| s[bone(r)]);
+        s[bone(b)] = s[bone(b)].max(ratio * r);
+    }
 }
 
 /// One view's proportions; `None` if the spine is never seen.

@@ -1,9 +1,11 @@
 //! Integration tests of pipeline: the synthetic end-to-end run, determinism,
-//! streaming without allocation, parameters, gaps, and the batch helper.
+//! streaming without allocation, parameters, gaps, the batch helper, and the
+//! scene rules.
 
 mod alloc;
 mod lifting;
 mod robustness;
+mod scene;
 
 use camera::{Camera, Intrinsics};
 use skeleton::{Joint, Pose2, Pose3};

@@ -1,0 +1,181 @@
+//! The scene the paper does not use: one floor under the person, seen by a
+//! static camera, under gravity (issue 14, docs/pipeline.md).
+//!
+//! [`deeper_leaf`] puts a leaf joint on the deeper of its two depth solutions
+//! (the lifter's ankle rule, `corrections.ankle_deeper`). [`Floor`] is a plane in
+//! the camera frame, and [`choose_legs`] re-chooses each leg's depth branches
+//! (the knee's two solutions about the hip, then the ankle's two about the
+//! knee) by foot contact with a given floor, the knee hinge and a switching
+//! cost; `cargo xtask eval --oracle-floor` uses it with the true floor to
+//! measure what a floor could give (docs/pipeline.md: under 2 mm on top of the
+//! ankle rule, so no floor estimator is built yet). Every candidate keeps each
+//! joint on its camera ray and each bone's length, so the 2D projection is
+//! unchanged.
+
+use camera::{Intersections, Ray, dual_point};
+use constraints::{LegRules, Side, is_leg_reversed};
+use nalgebra::{Point3, Unit, Vector3};
+use skeleton::{Joint, Pose3};
+
+/// A plane in the camera frame: the points `X` with `up . X = offset`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Floor {
+    /// The plane's normal, pointing away from the floor (up).
+    pub up: Unit<Vector3<f64>>,
+    /// `up . X` of the floor's points, metres (minus the camera's height above
+    /// the floor).
+    pub offset: f64,
+}
+
+impl Floor {
+    /// Height of `p` above the floor, metres.
+    pub fn height(&self, p: &Point3<f64>) -> f64 {
+        self.up.dot(&p.coords) - self.offset
+    }
+
+    /// The camera's height above the floor, metres (at the lifter's scale).
+    pub fn camera_height(&self) -> f64 {
+        -self.offset
+    }
+
+    /// The camera's pitch, degrees: the angle of its optical axis below the
+    /// horizon (positive looking down).
+    pub fn camera_pitch_deg(&self) -> f64 {
+        (-self.up.z).asin().to_degrees()
+    }
+
+    /// The camera's roll, degrees: the tilt of its image rows against the horizon.
+    pub fn camera_roll_deg(&self) -> f64 {
+        self.up.x.atan2(-self.up.y).to_degrees()
+    }
+}
+
+/// Weights of [`choose_legs`], metres of floor distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegChoice {
+    /// The lower ankle's distance from the floor counts up to this much: a foot
+    /// in the air (a step, sitting with a leg raised) costs no more.
+    pub contact_cap_m: f64,
+    /// A joint this far below the floor starts to cost.
+    pub below_tolerance_m: f64,
+    /// Cost per metre below the floor beyond the tolerance.
+    pub below_weight: f64,
+    /// Cost of a leg that breaks the knee hinge or the thigh rule (3.3.1).
+    pub reversed_cost: f64,
+    /// Cost of changing a leg's branches from the lifter's: the margin the
+    /// floor evidence must beat.
+    pub switch_cost: f64,
+}
+
+impl Default for LegChoice {
+    fn default() -> Self {
+        Self {
+            contact_cap_m: 0.15,
+            below_tolerance_m: 0.03,
+            below_weight: 3.0,
+            reversed_cost: 0.05,
+            switch_cost: 0.02,
+        }
+    }
+}
+
+fn leg(side: Side) -> [Joint; 3] {
+    match side {
+        Side::Left => [Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle],
+        Side::Right => [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle],
+    }
+}
+
+/// A leg's branch candidates `(knee, ankle)`: index 0 is the pose's own, then
+/// the ankle flipped about the knee, then the knee flipped about the hip with
+/// the ankle's two solutions at its shin length from the new knee. Missing
+/// entries are `None`.
+pub fn leg_candidates(pose: &Pose3, side: Side) -> [Option<(Point3<f64>, Point3<f64>)>; 4] {
+    let [h, k, a] = leg(side).map(|j| pose.get(j));
+    let shin = (a - k).norm();
+    let mut out = [None; 4];
+    out[0] = Some((k, a));
+    out[1] = dual_point(&a, &k).map(|b| (k, b));
+    if let (Some(d), Some(ray)) = (dual_point(&k, &h), Ray::through(&a)) {
+        match ray.sphere_intersections(&d, shin) {
+            Intersections::Two(near, far) => {
+                out[2] = Some((d, ray.at(near)));
+                out[3] = Some((d, ray.at(far)));
+            }
+            Intersections::One(t) => out[2] = Some((d, ray.at(t))),
+            Intersections::None => {}
+        }
+    }
+    out
+}
+
+/// Re-chooses both legs' depth branches of `pose` against `floor`: of the 16
+/// combinations of [`leg_candidates`], the one whose lower ankle is nearest the
+/// floor (capped), with no joint below it, legs that keep the rules of 3.3.1,
+/// and the fewest changes. Returns which legs changed (left, right).
+pub fn choose_legs(pose: &mut Pose3, floor: &Floor, w: &LegChoice) -> [bool; 2] {
+    let sides = [Side::Left, Side::Right];
+    let cands = sides.map(|s| leg_candidates(pose, s));
+    let rules = LegRules::default();
+    // Per leg and candidate: (below-floor and rule cost, ankle height).
+    let mut leg_cost = [[None; 4]; 2];
+    for (l, side) in sides.iter().enumerate() {
+        let [_, knee, ankle] = leg(*side);
+        for (c, cand) in cands[l].iter().enumerate() {
+            let Some((k, a)) = cand else { continue };
+            let (hk, ha) = (floor.height(k), floor.height(a));
+            let below = |h: f64| w.below_weight * (-h - w.below_tolerance_m).max(0.0);
+            let mut trial = *pose;
+            trial.positions_m[knee.index()] = *k;
+            trial.positions_m[ankle.index()] = *a;
+            let reversed =
+                if is_leg_reversed(&trial, *side, &rules) { w.reversed_cost } else { 0.0 };
+            let switch = if c == 0 { 0.0 } else { w.switch_cost };
+            leg_cost[l][c] = Some((below(hk) + below(ha) + reversed + switch, ha));
+        }
+    }
+    let mut best = (f64::INFINITY, 0, 0);
+    for (cl, left) in leg_cost[0].iter().enumerate() {
+        let Some((costl, hl)) = left else { continue };
+        for (cr, right) in leg_cost[1].iter().enumerate() {
+            let Some((costr, hr)) = right else { continue };
+            let cost = costl + costr + hl.min(*hr).abs().min(w.contact_cap_m);
+            if cost < best.0 {
+                best = (cost, cl, cr);
+            }
+        }
+    }
+    let mut changed = [false; 2];
+    for (l, side) in sides.iter().enumerate() {
+        let c = if l == 0 { best.1 } else { best.2 };
+        if c == 0 {
+            continue;
+        }
+        if let Some((k, a)) = cands[l][c] {
+            let [_, knee, ankle] = leg(*side);
+            pose.positions_m[knee.index()] = k;
+            pose.positions_m[ankle.index()] = a;
+            changed[l] = true;
+        }
+    }
+    changed
+}
+
+/// Moves `child` (a leaf joint) to the deeper of its two solutions on its
+/// camera ray at its bone length from its parent, if it lies nearer than its
+/// parent along that ray. Returns whether it moved.
+pub fn deeper_leaf(pose: &mut Pose3, child: Joint) -> bool {
+    let Some(parent) = child.parent() else { return false };
+    let (c, p) = (pose.get(child), pose.get(parent));
+    let Some(ray) = Ray::through(&c) else { return false };
+    if (c - p).dot(&ray.direction) >= 0.0 {
+        return false;
+    }
+    match dual_point(&c, &p) {
+        Some(d) => {
+            pose.positions_m[child.index()] = d;
+            true
+        }
+        None => false,
+    }
+}

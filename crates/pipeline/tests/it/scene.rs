@@ -1,0 +1,134 @@
+//! The scene rules: the ankle's deeper solution, the leg choice against a
+//! floor, and the anthropometric bounds of Step 1.
+
+use camera::dual_point;
+use constraints::Side;
+use nalgebra::{Unit, Vector3};
+use pipeline::scene::{Floor, LegChoice, choose_legs, deeper_leaf, leg_candidates};
+use pipeline::{Params, recover_proportions, synthetic};
+use proptest::prelude::*;
+use skeleton::{Joint, Pose3};
+
+use crate::{camera, project};
+
+/// A floor under a pose's lower ankle, with the camera's up (-y) as its normal.
+fn floor_under(pose: &Pose3) -> Floor {
+    let up = Unit::new_normalize(Vector3::new(0.0, -1.0, 0.0));
+    let lowest = [pose.get(Joint::LeftAnkle), pose.get(Joint::RightAnkle)]
+        .iter()
+        .map(|a| up.dot(&a.coords))
+        .fold(f64::INFINITY, f64::min);
+    Floor { up, offset: lowest }
+}
+
+proptest! {
+    #[test]
+    fn the_deeper_ankle_keeps_its_ray_and_shin_and_lies_beyond_its_knee(
+        k in 0usize..1000,
+        depth in 3.0f64..8.0,
+    ) {
+        let mut pose = synthetic::frame(k, depth);
+        let before = pose;
+        for ankle in [Joint::LeftAnkle, Joint::RightAnkle] {
+            let knee = ankle.parent().unwrap();
+            let moved = deeper_leaf(&mut pose, ankle);
+            let (a, a0, kn) = (pose.get(ankle), before.get(ankle), pose.get(knee));
+            // Same ray, same shin.
+            prop_assert!(a.coords.normalize().cross(&a0.coords.normalize()).norm() < 1e-9);
+            prop_assert!(((a - kn).norm() - (a0 - kn).norm()).abs() < 1e-9);
+            // Not nearer than the knee along the ray.
+            prop_assert!((a - kn).dot(&a.coords.normalize()) >= -1e-9);
+            prop_assert_eq!(moved, a != a0);
+            // Idempotent.
+            let again = pose;
+            prop_assert!(!deeper_leaf(&mut pose, ankle));
+            prop_assert_eq!(pose, again);
+        }
+        // Nothing else moved.
+        for j in Joint::ALL {
+            if j != Joint::LeftAnkle && j != Joint::RightAnkle {
+                prop_assert_eq!(pose.get(j), before.get(j));
+            }
+        }
+    }
+
+    #[test]
+    fn a_leg_flipped_through_its_knee_is_chosen_back_by_the_floor(k in 0usize..1000) {
+        let truth = synthetic::frame(k, 5.0);
+        let floor = floor_under(&truth);
+        // The leg whose ankle is lower stands on the floor.
+        let (side, ankle) = if floor.height(&truth.get(Joint::LeftAnkle))
+            <= floor.height(&truth.get(Joint::RightAnkle))
+        {
+            (Side::Left, Joint::LeftAnkle)
+        } else {
+            (Side::Right, Joint::RightAnkle)
+        };
+        let knee = ankle.parent().unwrap();
+        let mut pose = truth;
+        let flipped = dual_point(&truth.get(ankle), &truth.get(knee)).unwrap();
+        // Only a flip that lifts the foot off the floor by 5 cm is decidable.
+        prop_assume!(floor.height(&flipped) > 0.05);
+        pose.positions_m[ankle.index()] = flipped;
+        let w = LegChoice { switch_cost: 0.0, ..LegChoice::default() };
+        choose_legs(&mut pose, &floor, &w);
+        prop_assert!((pose.get(ankle) - truth.get(ankle)).norm() < 1e-6,
+            "{:?} at {} against {}", side, pose.get(ankle), truth.get(ankle));
+        // The candidates keep every pixel.
+        let cam = camera();
+        let (a, b) = (project(&cam, &pose), project(&cam, &truth));
+        for j in Joint::ALL {
+            let (p, q) = (a.get(j).unwrap().pixel(), b.get(j).unwrap().pixel());
+            prop_assert!((p - q).norm() < 1e-6, "{:?}", j);
+        }
+    }
+}
+
+#[test]
+fn leg_candidates_start_with_the_pose_and_keep_the_bone_lengths() {
+    let pose = synthetic::frame(123, 5.0);
+    for side in [Side::Left, Side::Right] {
+        let c = leg_candidates(&pose, side);
+        let (hip, knee, ankle) = match side {
+            Side::Left => (Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle),
+            Side::Right => (Joint::RightHip, Joint::RightKnee, Joint::RightAnkle),
+        };
+        assert_eq!(c[0], Some((pose.get(knee), pose.get(ankle))));
+        let (thigh, shin) =
+            ((pose.get(knee) - pose.get(hip)).norm(), (pose.get(ankle) - pose.get(knee)).norm());
+        for (k, a) in c.iter().flatten() {
+            assert!(((k - pose.get(hip)).norm() - thigh).abs() < 1e-9);
+            assert!(((a - k).norm() - shin).abs() < 1e-9);
+        }
+        assert!(c.iter().flatten().count() >= 2);
+    }
+}
+
+#[test]
+fn proportion_bounds_only_raise_a_foreshortened_limb() {
+    let cam = camera();
+    let poses = synthetic::motion(400, 5.0);
+    let mut frames: Vec<_> = poses.iter().map(|p| project(&cam, p)).collect();
+    let on = Params::default();
+    let off = Params { proportion_bounds: false, ..Params::default() };
+    let free = recover_proportions(&[[frames.as_slice()]], &off).unwrap();
+    // The bounds do not bind for a normal person seen side-on at times.
+    assert_eq!(recover_proportions(&[[frames.as_slice()]], &on).unwrap(), free);
+    // Foreshorten both thighs in every frame to 40 % of their 2D length: the
+    // bounds bring them back up to 0.9 of the shin.
+    for f in &mut frames {
+        for (hip, knee) in [(Joint::LeftHip, Joint::LeftKnee), (Joint::RightHip, Joint::RightKnee)]
+        {
+            if let (Some(h), Some(k)) = (f.get(hip), f.get(knee)) {
+                let px = h.pixel() + 0.4 * (k.pixel() - h.pixel());
+                f.joints[knee.index()] = Some(skeleton::Keypoint::new(px, 1.0).unwrap());
+            }
+        }
+    }
+    let short = recover_proportions(&[[frames.as_slice()]], &off).unwrap();
+    let bounded = recover_proportions(&[[frames.as_slice()]], &on).unwrap();
+    let (thigh, shin) = (Joint::LeftKnee.index() - 1, Joint::LeftAnkle.index() - 1);
+    assert!(short[thigh] < 0.5 * free[thigh]);
+    assert!(bounded[thigh] >= 0.9 * bounded[shin] - 1e-12, "{bounded:?}");
+    assert!(bounded.iter().zip(&short).all(|(b, s)| b >= s));
+}
