@@ -104,6 +104,11 @@ fn parse(args: &[String]) -> Result<Options, String> {
                     ));
                 }
             },
+            "--mode" => match value()?.as_str() {
+                "paper" => o.params = Params::paper(),
+                "default" => o.params = Params::default(),
+                other => return Err(format!("--mode {other}: expected paper or default")),
+            },
             "--params" => {
                 let path = value()?;
                 let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
@@ -355,6 +360,9 @@ pub(crate) struct Scores {
     /// Per joint, the summed signed and absolute depth (camera z) error, mm.
     pub(crate) depth_bias: [f64; 15],
     pub(crate) depth_abs: [f64; 15],
+    /// Frames whose largest bone deviates from the lifter's length by more than
+    /// 1 %, and the largest relative deviation seen.
+    pub(crate) bone_off: (usize, f64),
     /// Head corrections made (`corrections.head_front`).
     pub(crate) head_flips: usize,
 }
@@ -567,7 +575,7 @@ fn evaluate(
             }
         };
         sc.lengths.extend_from_slice(&lengths);
-        for (view, (out, seconds)) in s.views.iter().zip(&lifted) {
+        for ((view, (out, seconds)), lengths_of_view) in s.views.iter().zip(&lifted).zip(&lengths) {
             sc.lift_seconds += seconds;
             let before =
                 sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
@@ -580,6 +588,18 @@ fn evaluate(
                 None => out,
             };
             score_view(&mut sc, view, out, params, o.oracle_branches);
+            for f in out {
+                if let Some(p) = &f.pose {
+                    let worst = p
+                        .bone_lengths_m()
+                        .iter()
+                        .zip(lengths_of_view)
+                        .map(|(a, b)| (a - b).abs() / b)
+                        .fold(0.0, f64::max);
+                    sc.bone_off.0 += usize::from(worst > 0.01);
+                    sc.bone_off.1 = sc.bone_off.1.max(worst);
+                }
+            }
             let after =
                 sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
             let e = sc.per_subject.entry(s.name.clone()).or_default();
@@ -749,9 +769,15 @@ fn score_view(
 }
 
 /// The ablation of Figure 16: the loss terms of Eq. 21, then the corrections
-/// of Section 3.3, added one by one to `base` (all of them is `base`).
+/// of Section 3.3, added one by one, then the rules beyond the paper (the Head
+/// rule, the ankle rule, the limb bounds); the last step is `base`.
 fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     let mut p = base.clone();
+    p.corrections.head_front = false;
+    p.corrections.ankle_deeper = false;
+    p.proportion_bounds = false;
+    p.exact_bone_lengths = false;
+    let paper = p.clone();
     p.terms.bone_length = 0.0;
     p.terms.orientation = 0.0;
     p.terms.shoulder_hip = 0.0;
@@ -774,7 +800,26 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     steps.push(("+R_leg", p.clone()));
     p.corrections.neck = base.corrections.neck;
     p.corrections.arms = base.corrections.arms;
-    steps.push(("+R_up", p));
+    debug_assert_eq!(p, paper);
+    steps.push(("+R_up", p.clone()));
+    // Beyond the paper, each added only where `base` has it.
+    for (name, on) in [
+        ("+head", base.corrections.head_front),
+        ("+ankle", base.corrections.ankle_deeper),
+        ("+bounds", base.proportion_bounds),
+        ("+exact", base.exact_bone_lengths),
+    ] {
+        if !on {
+            continue;
+        }
+        match name {
+            "+head" => p.corrections.head_front = true,
+            "+ankle" => p.corrections.ankle_deeper = true,
+            "+bounds" => p.proportion_bounds = true,
+            _ => p.exact_bone_lengths = true,
+        }
+        steps.push((name, p.clone()));
+    }
     steps
 }
 
@@ -967,7 +1012,18 @@ mod tests {
         let base = Params::default();
         let steps = ablation_steps(&base);
         let names: Vec<&str> = steps.iter().map(|(n, _)| *n).collect();
-        assert_eq!(names, ["E_R", "+E_L", "+E_O", "+E_leg", "+E_arm", "+R_leg", "+R_up"]);
+        assert_eq!(
+            names,
+            [
+                "E_R", "+E_L", "+E_O", "+E_leg", "+E_arm", "+R_leg", "+R_up", "+head", "+ankle",
+                "+bounds", "+exact"
+            ]
+        );
+        // The paper's steps end at the paper's mode.
+        assert_eq!(steps[6].1, Params::paper());
+        let paper_steps = ablation_steps(&Params::paper());
+        assert_eq!(paper_steps.len(), 7);
+        assert_eq!(paper_steps.last().unwrap().1, Params::paper());
         let first = &steps[0].1;
         assert_eq!(first.terms.reprojection, base.terms.reprojection);
         assert_eq!(
@@ -1036,6 +1092,11 @@ mod tests {
         let o = parse(&args(&["--data", "x", "--per-clip", "--oracle-floor", "2.5"])).unwrap();
         assert!(o.per_clip && o.oracle_floor == Some(2.5));
         assert!(parse(&args(&["--data", "x", "--oracle-floor", "up"])).is_err());
+        assert_eq!(
+            parse(&args(&["--data", "x", "--mode", "paper"])).unwrap().params,
+            Params::paper()
+        );
+        assert!(parse(&args(&["--data", "x", "--mode", "scene"])).is_err());
         assert!(parse(&args(&["--data", "x", "--figures"])).is_err());
         assert!(parse(&args(&["--quick"])).is_err());
         assert!(parse(&args(&["--data", "x", "--input", "noise:-1"])).is_err());

@@ -159,9 +159,11 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         m.per_subject_kept().iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
     let _ = writeln!(
         out,
-        "Per subject (Eq. 37 MPJPE, mm, kept frames): {}; head flips {}.\n",
+        "Per subject (Eq. 37 MPJPE, mm, kept frames): {}; head flips {}; frames with a bone more than 1 % off its length {} (largest {:.1} %).\n",
         subjects.join(", "),
-        m.head_flips
+        m.head_flips,
+        m.bone_off.0,
+        100.0 * m.bone_off.1
     );
     let depth: Vec<String> = Joint::ALL[1..]
         .iter()

@@ -81,6 +81,10 @@ struct LiftArgs {
     /// Algorithm parameters (RON, pipeline::Params; see docs/pipeline.md).
     #[arg(long, short)]
     params: Option<PathBuf>,
+    /// `paper`: the paper's Algorithm 1 without this project's rules beyond it
+    /// (the Head and ankle rules, the limb bounds); `default`: everything.
+    #[arg(long, value_enum, conflicts_with = "params")]
+    mode: Option<Mode>,
     /// The person's height in metres: sets the metric scale. Without it the Waist is
     /// placed about `supposed_depth_m` (5 m) from the camera.
     #[arg(long)]
@@ -88,6 +92,12 @@ struct LiftArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Mode {
+    Paper,
+    Default,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -178,7 +188,11 @@ fn read_params(path: Option<&Path>) -> Result<pipeline::Params, Error> {
 }
 
 fn run_lift(a: &LiftArgs) -> Result<(), Error> {
-    let params = read_params(a.params.as_deref())?;
+    let params = match a.mode {
+        Some(Mode::Paper) => pipeline::Params::paper(),
+        Some(Mode::Default) => pipeline::Params::default(),
+        None => read_params(a.params.as_deref())?,
+    };
     if let Some(h) = a.height
         && !(h.is_finite() && (0.3..=3.0).contains(&h))
     {

@@ -125,9 +125,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 100.5 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 100.8 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 100.5).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 100.8).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -211,11 +211,11 @@ fn openpose_directory_lifts_to_json_csv_and_bvh() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let worst = bvh_round_trip(&std::fs::read(&bvh_out).unwrap(), &v);
-    // Stated tolerance (docs/cli.md), 5 mm: the BVH skeleton has one length
-    // per bone, and the lifter's soft bone-length term lets lengths vary by a
-    // millimetre or so; the rotations themselves are exact (unit test).
-    // 1.6 mm when this was written.
-    assert!(worst < 0.005, "BVH round trip off by {worst} m");
+    // Stated tolerance (docs/cli.md), 0.1 mm: the BVH skeleton has one length
+    // per bone, the lifter outputs every bone at exactly that length
+    // (`exact_bone_lengths`), and the rotations are exact (unit test); what is
+    // left is the file's six decimals. 1.6 mm before exact lengths.
+    assert!(worst < 1e-4, "BVH round trip off by {worst} m");
 }
 
 /// Forward kinematics of a parsed BVH, compared with a lifted JSON: the
@@ -720,4 +720,53 @@ fn height_sets_the_metric_scale_without_changing_the_projection() {
     let o = run(&["lift", "-i", input.to_str().unwrap(), "--height", "12"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--height 12"), "{}", stderr(&o));
+}
+
+#[test]
+fn mode_paper_switches_off_the_rules_beyond_the_paper() {
+    let dir = scratch("mode");
+    let frames = poses(60);
+    let input = dir.join("own.json");
+    let own: Vec<Value> = frames
+        .iter()
+        .map(|p| Value::Array(keypoints(Layout::Model15, p).iter().map(|k| json!(k)).collect()))
+        .collect();
+    write(&input, &json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "frames": own}));
+    let camera = dir.join("camera.ron");
+    std::fs::write(
+        &camera,
+        "(fx: 1145.0, fy: 1144.0, cx: 512.0, cy: 515.0, width: 1000, height: 1000)",
+    )
+    .unwrap();
+    let rules = |mode: &str| {
+        let out = dir.join(format!("{mode}.json"));
+        let o = run(&[
+            "lift",
+            "--input",
+            input.to_str().unwrap(),
+            "--camera",
+            camera.to_str().unwrap(),
+            "--mode",
+            mode,
+            "--output",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = read_json(&out);
+        check_lifted(&v, 60);
+        v["frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|f| f["diagnostics"]["corrections"].as_array().cloned().unwrap_or_default())
+            .filter(|c| ["head", "left_ankle", "right_ankle"].contains(&c.as_str().unwrap()))
+            .count()
+    };
+    assert_eq!(rules("paper"), 0);
+    assert!(rules("default") > 0);
+    // --mode and --params together are a usage error.
+    let o =
+        run(&["lift", "--input", input.to_str().unwrap(), "--mode", "paper", "--params", "x.ron"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }

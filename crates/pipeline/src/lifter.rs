@@ -96,7 +96,9 @@ pub struct Diagnostics {
     /// The upper-body solve (Step 7).
     pub upper: StageReport,
     /// The RMS distance, pixels, between the detected keypoints and the
-    /// projection of the lifted pose (0 for frames not solved).
+    /// projection of the solved pose, before the output rules (the Head, the
+    /// ankles, exact bone lengths), which keep every pixel but where a bone
+    /// cannot reach its ray (0 for frames not solved).
     pub reprojection_px: f64,
     /// The 2D jumped (`Params::jump_reinit`): the frame was initialized afresh.
     pub jump: bool,
@@ -569,6 +571,9 @@ impl Lifter {
             for (k, a) in [Joint::LeftAnkle, Joint::RightAnkle].into_iter().enumerate() {
                 d.corrections.ankles[k] = crate::scene::deeper_leaf(&mut pose, a);
             }
+        }
+        if self.params.exact_bone_lengths {
+            crate::scene::exact_lengths(&mut pose, &self.lengths);
         }
         let out = Frame { pose: Some(pose), diagnostics: d };
         self.last = Some(out);

@@ -48,6 +48,13 @@ pub struct Params {
     /// lengths with a margin; not in the paper): a clip that never shows a limb
     /// side-on foreshortens it in every frame (docs/pipeline.md). Default: on.
     pub proportion_bounds: bool,
+    /// Output every bone at exactly its length (`scene::exact_lengths`: each
+    /// joint, parent first, slides along its ray to its bone length; not in the
+    /// paper, whose bones are a soft term). Without it a bone strays up to 49 %
+    /// from its length in some frames on Human3.6M; with it none strays, for
+    /// 0.2 mm of MPJPE (docs/pipeline.md). The solver's state, and the warm
+    /// start, keep the soft bones. Default: on.
+    pub exact_bone_lengths: bool,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -154,6 +161,7 @@ impl Default for Params {
             proportion_ratio_of_maxima: true,
             symmetric_proportions: true,
             proportion_bounds: true,
+            exact_bone_lengths: true,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -200,6 +208,21 @@ impl Default for Corrections {
 }
 
 impl Params {
+    /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
+    /// the defaults with every rule beyond the paper switched off (the Head and
+    /// ankle rules, the anthropometric bounds, exact bone lengths), so the paper
+    /// can be reproduced.
+    /// Where the paper is silent or wrong its decisions stay (the Waist prior,
+    /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
+    pub fn paper() -> Self {
+        let mut p = Self::default();
+        p.corrections.head_front = false;
+        p.corrections.ankle_deeper = false;
+        p.proportion_bounds = false;
+        p.exact_bone_lengths = false;
+        p
+    }
+
     /// Checks every range.
     ///
     /// # Errors

@@ -179,3 +179,36 @@ pub fn deeper_leaf(pose: &mut Pose3, child: Joint) -> bool {
         None => false,
     }
 }
+
+/// Sets every bone of `pose` to exactly `lengths`, parent first: each joint
+/// moves along its camera ray to the point at its bone length from its (moved)
+/// parent nearest to where it was, which keeps its pixel; where the ray passes
+/// farther from the parent than the bone reaches, the joint goes to its bone
+/// length from the parent in the direction it had, off its ray by the least
+/// needed. Returns the largest distance a joint moved, metres.
+pub fn exact_lengths(pose: &mut Pose3, lengths: &[f64; skeleton::NUM_BONES]) -> f64 {
+    let mut moved = 0.0f64;
+    for j in &Joint::ALL[1..] {
+        let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
+        let (c, p) = (pose.get(*j), pose.get(parent));
+        let length = lengths[bone.index()];
+        let on_ray = Ray::through(&c).and_then(|ray| match ray.sphere_intersections(&p, length) {
+            Intersections::Two(a, b) => {
+                let (a, b) = (ray.at(a), ray.at(b));
+                Some(if (a - c).norm() <= (b - c).norm() { a } else { b })
+            }
+            Intersections::One(t) => Some(ray.at(t)),
+            Intersections::None => None,
+        });
+        let new = on_ray.or_else(|| {
+            let d = c - p;
+            let n = d.norm();
+            (n > 1e-12).then(|| p + d * (length / n))
+        });
+        if let Some(new) = new {
+            moved = moved.max((new - c).norm());
+            pose.positions_m[j.index()] = new;
+        }
+    }
+    moved
+}
