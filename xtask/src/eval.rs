@@ -363,6 +363,8 @@ pub(crate) struct Scores {
     /// Frames whose largest bone deviates from the lifter's length by more than
     /// 1 %, and the largest relative deviation seen.
     pub(crate) bone_off: (usize, f64),
+    /// LM iterations summed over the solved frames: legs, upper body.
+    pub(crate) iterations: [usize; 2],
     /// Head corrections made (`corrections.head_front`).
     pub(crate) head_flips: usize,
 }
@@ -723,6 +725,10 @@ fn score_view(
         sc.swapped_legs += usize::from(d.swaps[1]);
         sc.failed += usize::from(d.failed);
         sc.head_flips += usize::from(d.corrections.head.changed());
+        if d.solved {
+            sc.iterations[0] += d.legs.iterations;
+            sc.iterations[1] += d.upper.iterations;
+        }
         if d.solved && f.pose.is_some() {
             sc.reprojection_px.push(d.reprojection_px as f32);
         }

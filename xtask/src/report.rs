@@ -155,6 +155,13 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         })
         .collect();
     let _ = writeln!(out, "Per joint (mm, kept frames): {}.\n", joints.join(", "));
+    let solved = m.reprojection_px.len().max(1) as f64;
+    let _ = writeln!(
+        out,
+        "LM iterations per solved frame: legs {:.2}, upper body {:.2}.\n",
+        m.iterations[0] as f64 / solved,
+        m.iterations[1] as f64 / solved
+    );
     let subjects: Vec<String> =
         m.per_subject_kept().iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
     let _ = writeln!(
@@ -305,6 +312,7 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "mpjpe_all_frames_mm": { "per_action": per(&crate::eval::ActionSums::all_mm), "average": weighted(&|v| (v.all_sum, v.all)) },
         "pa_mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::pa_mm), "average": weighted(&|v| (v.pa_sum, v.all)) },
         "mpjpe_per_subject_mm": by_subject(&m.per_subject_kept()),
+        "lm_iterations_per_frame": { "legs": m.iterations[0] as f64 / m.reprojection_px.len().max(1) as f64, "upper": m.iterations[1] as f64 / m.reprojection_px.len().max(1) as f64 },
         "depth_error_mm": Value::Object(Joint::ALL[1..].iter().map(|j| {
             let n = m.per_joint_n.max(1) as f64;
             (j.name().to_string(), json!({ "signed": m.depth_bias[j.index()] / n, "absolute": m.depth_abs[j.index()] / n }))

@@ -1,0 +1,89 @@
+//! Criterion benchmark of the streaming lifter on real Human3.6M input: S1
+//! Directions 1 through the first camera, the ground truth projected through the
+//! real, distorted camera (as `cargo xtask eval`'s `gt`) and the real Stacked
+//! Hourglass detections (as `sh`), 2000 frames each, one thread, the lifter and
+//! Step 1 built outside the timed loop.
+//!
+//! `cargo bench -p xtask --bench lifter_h36m`; it reads ../shared/data/h36m and
+//! says `skipped` when the data is absent. Numbers in docs/benchmarks.md.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use eval::h36m::Dataset;
+use pipeline::{Lifter, Params, bone_lengths, recover_proportions, spine_length_at_depth};
+use skeleton::{HeadPoint, Layout, Pose2, RawKeypoint};
+
+const FRAMES: usize = 2000;
+
+/// (name, lifting camera, 2D frames) for the two inputs; `None` without data.
+fn inputs() -> Option<Vec<(&'static str, camera::Camera, Vec<Pose2>)>> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/h36m");
+    let data = Dataset::open(&root).ok()?;
+    let entry = data.sequences.iter().find(|e| e.subject == "S1" && e.action == "Directions")?;
+    let seq = data.load_sequence(entry).ok()?;
+    let cam = data.cameras("S1").ok()?.into_iter().next()?;
+    let gt: Vec<Pose2> = seq
+        .frames_mm
+        .iter()
+        .take(FRAMES)
+        .map(|f| {
+            let mm: Vec<_> =
+                f.iter().map(|p| cam.camera_from_world_mm.transform_point(p)).collect();
+            let m = Layout::H36m17.to_points3(&mm, HeadPoint::Face).ok()?;
+            Some(pipeline::observe(
+                &cam.camera,
+                &m.map(|p| nalgebra::Point3::from(p.coords / 1000.0)),
+            ))
+        })
+        .collect::<Option<_>>()?;
+    let det = data.load_detections(data.detection_entry(entry, &cam.id)?).ok()?;
+    let pinhole = cam.camera.without_distortion();
+    let sh: Vec<Pose2> = det
+        .frames_px
+        .iter()
+        .take(FRAMES)
+        .map(|row| {
+            let raw: Vec<RawKeypoint> = row
+                .iter()
+                .map(|p| {
+                    let u = cam.camera.undistort_pixel(p).ok()?;
+                    Some(RawKeypoint { x: u.x, y: u.y, confidence: 1.0 })
+                })
+                .collect::<Option<_>>()?;
+            Layout::StackedHourglass16.to_pose2(&raw, HeadPoint::Top).ok()
+        })
+        .collect::<Option<_>>()?;
+    Some(vec![("gt_distorted", cam.camera, gt), ("sh_detections", pinhole, sh)])
+}
+
+fn lifter(c: &mut Criterion) {
+    let Some(inputs) = inputs() else {
+        eprintln!("skipped: ../shared/data/h36m is absent");
+        return;
+    };
+    let mut group = c.benchmark_group("lifter_h36m");
+    group.sample_size(10);
+    for (name, camera, frames) in &inputs {
+        let params = Params::default();
+        let props = recover_proportions(&[[frames.as_slice()]], &params).unwrap();
+        let spine =
+            spine_length_at_depth(frames, camera, params.supposed_depth_m, params.spine_quantile)
+                .unwrap();
+        let lengths = bone_lengths(&props, spine);
+        group.throughput(Throughput::Elements(frames.len() as u64));
+        group.bench_function(*name, |b| {
+            b.iter(|| {
+                let mut lifter = Lifter::new(*camera, lengths, params.clone()).unwrap();
+                for f in frames {
+                    black_box(lifter.lift(f).unwrap());
+                }
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, lifter);
+criterion_main!(benches);
