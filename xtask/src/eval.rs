@@ -106,8 +106,11 @@ fn parse(args: &[String]) -> Result<Options, String> {
             },
             "--mode" => match value()?.as_str() {
                 "paper" => o.params = Params::paper(),
-                "default" => o.params = Params::default(),
-                other => return Err(format!("--mode {other}: expected paper or default")),
+                "streaming" => o.params = Params::streaming(),
+                "default" | "clip" => o.params = Params::default(),
+                other => {
+                    return Err(format!("--mode {other}: expected paper, streaming or clip"));
+                }
             },
             "--params" => {
                 let path = value()?;
@@ -231,6 +234,8 @@ struct View {
     up: nalgebra::Vector3<f64>,
     /// The floor (world z = 0) in the camera frame: `up . X = floor_m`, metres.
     floor_m: f64,
+    /// Frames per second of the sequence.
+    fps: f64,
 }
 
 /// A subject's views, grouped by sequence for Step 1.
@@ -284,6 +289,7 @@ fn load(
                     truth,
                     up,
                     floor_m,
+                    fps: entry.fps,
                 });
             }
             s.sequences.push(indices);
@@ -363,6 +369,8 @@ pub(crate) struct Scores {
     /// Frames whose largest bone deviates from the lifter's length by more than
     /// 1 %, and the largest relative deviation seen.
     pub(crate) bone_off: (usize, f64),
+    /// Seconds spent in whole-clip smoothing (`clip_smoothing_s`).
+    pub(crate) smooth_seconds: f64,
     /// LM iterations summed over the solved frames: legs, upper body.
     pub(crate) iterations: [usize; 2],
     /// Head corrections made (`corrections.head_front`).
@@ -550,7 +558,15 @@ fn evaluate(
                 } else {
                     props
                 };
-                let est = pipeline::bone_lengths(&props, spine);
+                let mut est = pipeline::bone_lengths(&props, spine);
+                if let Some(k) = std::env::var("LSCALE").ok().and_then(|v| v.parse::<f64>().ok()) {
+                    let all = std::env::var_os("LSCALE_ALL").is_some();
+                    for (i, l) in est.iter_mut().enumerate() {
+                        if all || i > 0 {
+                            *l *= k;
+                        }
+                    }
+                }
                 if o.print_lengths && pass == Pass::Timed {
                     let gt = skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale);
                     let ratios: Vec<String> =
@@ -581,6 +597,23 @@ fn evaluate(
             sc.lift_seconds += seconds;
             let before =
                 sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
+            // Whole-clip mode: the lifted clip smoothed (off when 0).
+            let smoothed;
+            let out = if params.clip_smoothing_s > 0.0 {
+                let t = std::time::Instant::now();
+                let mut frames = out.clone();
+                pipeline::scene::smooth_clip(
+                    &mut frames,
+                    view.fps,
+                    params.clip_smoothing_s,
+                    lengths_of_view,
+                );
+                sc.smooth_seconds += t.elapsed().as_secs_f64();
+                smoothed = frames;
+                &smoothed
+            } else {
+                out
+            };
             let floored;
             let out = match o.oracle_floor {
                 Some(pitch_error) => {
@@ -783,6 +816,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     p.corrections.ankle_deeper = false;
     p.proportion_bounds = false;
     p.exact_bone_lengths = false;
+    p.clip_smoothing_s = 0.0;
     let paper = p.clone();
     p.terms.bone_length = 0.0;
     p.terms.orientation = 0.0;
@@ -814,6 +848,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+ankle", base.corrections.ankle_deeper),
         ("+bounds", base.proportion_bounds),
         ("+exact", base.exact_bone_lengths),
+        ("+smooth", base.clip_smoothing_s > 0.0),
     ] {
         if !on {
             continue;
@@ -822,7 +857,8 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
             "+head" => p.corrections.head_front = true,
             "+ankle" => p.corrections.ankle_deeper = true,
             "+bounds" => p.proportion_bounds = true,
-            _ => p.exact_bone_lengths = true,
+            "+exact" => p.exact_bone_lengths = true,
+            _ => p.clip_smoothing_s = base.clip_smoothing_s,
         }
         steps.push((name, p.clone()));
     }
@@ -1022,7 +1058,7 @@ mod tests {
             names,
             [
                 "E_R", "+E_L", "+E_O", "+E_leg", "+E_arm", "+R_leg", "+R_up", "+head", "+ankle",
-                "+bounds", "+exact"
+                "+bounds", "+exact", "+smooth"
             ]
         );
         // The paper's steps end at the paper's mode.
@@ -1103,6 +1139,10 @@ mod tests {
             Params::paper()
         );
         assert!(parse(&args(&["--data", "x", "--mode", "scene"])).is_err());
+        assert_eq!(
+            parse(&args(&["--data", "x", "--mode", "streaming"])).unwrap().params,
+            Params::streaming()
+        );
         assert!(parse(&args(&["--data", "x", "--figures"])).is_err());
         assert!(parse(&args(&["--quick"])).is_err());
         assert!(parse(&args(&["--data", "x", "--input", "noise:-1"])).is_err());

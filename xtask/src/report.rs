@@ -158,9 +158,10 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
     let solved = m.reprojection_px.len().max(1) as f64;
     let _ = writeln!(
         out,
-        "LM iterations per solved frame: legs {:.2}, upper body {:.2}.\n",
+        "LM iterations per solved frame: legs {:.2}, upper body {:.2}. Whole-clip smoothing: {:.0} frames per second (one thread; off when 0).\n",
         m.iterations[0] as f64 / solved,
-        m.iterations[1] as f64 / solved
+        m.iterations[1] as f64 / solved,
+        if m.smooth_seconds > 0.0 { m.lifted_frames as f64 / m.smooth_seconds } else { 0.0 }
     );
     let subjects: Vec<String> =
         m.per_subject_kept().iter().map(|(k, v)| format!("{k} {v:.1}")).collect();

@@ -167,6 +167,9 @@ impl LiftedFrame {
 }
 
 /// How to lift.
+/// The frame rate whole-clip smoothing assumes when the input gives none.
+const ASSUMED_FPS: f64 = 30.0;
+
 #[derive(Clone, Debug)]
 pub(crate) struct Options {
     /// Algorithm parameters.
@@ -255,6 +258,17 @@ pub(crate) fn lift(
     let seconds = start.elapsed().as_secs_f64();
     if let Some(bar) = bar {
         bar.finish_and_clear();
+    }
+    // A file is a whole clip: smooth it (Params::clip_smoothing_s).
+    if params.clip_smoothing_s > 0.0 {
+        let fps = input.fps.unwrap_or_else(|| {
+            notes.push(format!(
+                "the input gives no frame rate: smoothing over {} s assumes {ASSUMED_FPS} frames per second",
+                params.clip_smoothing_s
+            ));
+            ASSUMED_FPS
+        });
+        pipeline::scene::smooth_clip(&mut out, fps, params.clip_smoothing_s, &lengths);
     }
 
     // Scale about the camera centre: the projection is unchanged.

@@ -55,6 +55,13 @@ pub struct Params {
     /// 0.2 mm of MPJPE (docs/pipeline.md). The solver's state, and the warm
     /// start, keep the soft bones. Default: on.
     pub exact_bone_lengths: bool,
+    /// For whole clips (files; not the streaming `Lifter`, which never looks
+    /// ahead): the standard deviation, seconds, of the Gaussian window of
+    /// [`crate::scene::smooth_clip`] that callers run over the lifted clip. 0 is
+    /// off. Chosen leaving subjects out on Human3.6M, the largest value better
+    /// than no smoothing on every tuning subject and input (docs/pipeline.md).
+    /// Default: 0.2.
+    pub clip_smoothing_s: f64,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -162,6 +169,7 @@ impl Default for Params {
             symmetric_proportions: true,
             proportion_bounds: true,
             exact_bone_lengths: true,
+            clip_smoothing_s: 0.2,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -210,8 +218,8 @@ impl Default for Corrections {
 impl Params {
     /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
     /// the defaults with every rule beyond the paper switched off (the Head and
-    /// ankle rules, the anthropometric bounds, exact bone lengths), so the paper
-    /// can be reproduced.
+    /// ankle rules, the anthropometric bounds, exact bone lengths, whole-clip
+    /// smoothing), so the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
@@ -220,7 +228,14 @@ impl Params {
         p.corrections.ankle_deeper = false;
         p.proportion_bounds = false;
         p.exact_bone_lengths = false;
+        p.clip_smoothing_s = 0.0;
         p
+    }
+
+    /// The streaming lifter with every rule of [`Params::default`] but whole-clip
+    /// smoothing, which needs the frames after the one it smooths.
+    pub fn streaming() -> Self {
+        Self { clip_smoothing_s: 0.0, ..Self::default() }
     }
 
     /// Checks every range.
@@ -249,6 +264,9 @@ impl Params {
             && (0.0..=2.0).contains(&self.velocity_warm_start))
         {
             return bad("velocity_warm_start", "must be between 0 and 2");
+        }
+        if !(self.clip_smoothing_s.is_finite() && (0.0..=10.0).contains(&self.clip_smoothing_s)) {
+            return bad("clip_smoothing_s", "must be between 0 and 10 seconds");
         }
         if self.interval == 0 {
             return bad("interval", "must be at least 1");

@@ -212,3 +212,93 @@ pub fn exact_lengths(pose: &mut Pose3, lengths: &[f64; skeleton::NUM_BONES]) -> 
     }
     moved
 }
+
+/// Whole-clip smoothing, for files (not the streaming lifter): each frame's
+/// root and root-relative joints become their Gaussian-weighted average over
+/// the frames within `2 sigma_s` of it (`sigma_s` seconds at `fps`), then each
+/// bone is set back to its length along its smoothed direction, parent first.
+///
+/// A run of frames ends at a gap and at a re-initialized frame (a jump or a
+/// fresh start: another person, or a cut), so no average spans two runs.
+/// Jitter in the 2D becomes depth jitter in the lift, a few pixels of it tens
+/// of millimetres (docs/pipeline.md); the average takes it out. Smoothed joints
+/// no longer project exactly onto their keypoints. `sigma_s <= 0` leaves the
+/// frames alone.
+pub fn smooth_clip(
+    frames: &mut [crate::Frame],
+    fps: f64,
+    sigma_s: f64,
+    lengths: &[f64; skeleton::NUM_BONES],
+) {
+    if !(sigma_s > 0.0 && fps > 0.0 && sigma_s.is_finite() && fps.is_finite()) {
+        return;
+    }
+    let sigma = sigma_s * fps;
+    let reach = (2.0 * sigma).ceil() as usize;
+    let weights: Vec<f64> =
+        (0..=reach).map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp()).collect();
+    // Runs of consecutive posed frames.
+    let mut start = 0;
+    while start < frames.len() {
+        if frames[start].pose.is_none() {
+            start += 1;
+            continue;
+        }
+        let mut end = start + 1;
+        while end < frames.len()
+            && frames[end].pose.is_some()
+            && !frames[end].diagnostics.reinitialized
+        {
+            end += 1;
+        }
+        smooth_run(&mut frames[start..end], &weights, lengths);
+        start = end;
+    }
+}
+
+/// [`smooth_clip`] over one run of posed frames.
+fn smooth_run(run: &mut [crate::Frame], weights: &[f64], lengths: &[f64; skeleton::NUM_BONES]) {
+    const N: usize = skeleton::NUM_JOINTS;
+    // Root, then root-relative joints, per frame.
+    let rel: Vec<[Vector3<f64>; N]> = run
+        .iter()
+        .map(|f| {
+            let p = f.pose.map_or([Point3::origin(); N], |p| p.positions_m);
+            let root = p[0].coords;
+            std::array::from_fn(|j| if j == 0 { root } else { p[j].coords - root })
+        })
+        .collect();
+    let reach = weights.len() - 1;
+    for (i, f) in run.iter_mut().enumerate() {
+        let Some(pose) = &mut f.pose else { continue };
+        let lo = i.saturating_sub(reach);
+        let hi = (i + reach + 1).min(rel.len());
+        let mut acc = [Vector3::zeros(); N];
+        let mut total = 0.0;
+        for (k, r) in rel[lo..hi].iter().enumerate() {
+            let w = weights[(lo + k).abs_diff(i)];
+            for j in 0..N {
+                acc[j] += w * r[j];
+            }
+            total += w;
+        }
+        let root = acc[0] / total;
+        let mut smoothed = [Point3::from(root); N];
+        for j in 1..N {
+            smoothed[j] = Point3::from(root + acc[j] / total);
+        }
+        // Bones back to their lengths along their smoothed directions.
+        for j in &Joint::ALL[1..] {
+            let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
+            let d = smoothed[j.index()] - smoothed[parent.index()];
+            let n = d.norm();
+            let direction = if n > 1e-12 { d / n } else { pose.get(*j) - pose.get(parent) };
+            let norm = direction.norm();
+            if norm > 1e-12 {
+                smoothed[j.index()] =
+                    smoothed[parent.index()] + direction * (lengths[bone.index()] / norm);
+            }
+        }
+        pose.positions_m = smoothed;
+    }
+}

@@ -132,3 +132,74 @@ fn proportion_bounds_only_raise_a_foreshortened_limb() {
     assert!(bounded[thigh] >= 0.9 * bounded[shin] - 1e-12, "{bounded:?}");
     assert!(bounded.iter().zip(&short).all(|(b, s)| b >= s));
 }
+
+fn posed(p: Pose3) -> pipeline::Frame {
+    pipeline::Frame { pose: Some(p), diagnostics: pipeline::Diagnostics::default() }
+}
+
+#[test]
+fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
+    let fps = 50.0;
+    let truth = synthetic::motion(300, 5.0);
+    let lengths = synthetic::LENGTHS_M;
+    // Jitter every joint by up to 3 cm, seeded.
+    let mut rng = graphopt::testing::Rng::new(7);
+    let mut frames: Vec<pipeline::Frame> = truth
+        .iter()
+        .map(|t| {
+            let mut p = *t;
+            for q in &mut p.positions_m {
+                *q += 0.03 * Vector3::new(rng.normal(), rng.normal(), rng.normal()) / 3f64.sqrt();
+            }
+            posed(p)
+        })
+        .collect();
+    let error = |frames: &[pipeline::Frame]| {
+        frames
+            .iter()
+            .zip(&truth)
+            .map(|(f, t)| {
+                let p = f.pose.unwrap();
+                Joint::ALL.iter().map(|&j| (p.get(j) - t.get(j)).norm()).sum::<f64>() / 15.0
+            })
+            .sum::<f64>()
+            / frames.len() as f64
+    };
+    let noisy = error(&frames);
+    pipeline::scene::smooth_clip(&mut frames, fps, 0.1, &lengths);
+    let smooth = error(&frames);
+    assert!(smooth < 0.6 * noisy, "smoothed {smooth} m against noisy {noisy} m");
+    for f in &frames {
+        for (got, want) in f.pose.unwrap().bone_lengths_m().iter().zip(&lengths) {
+            assert!((got - want).abs() < 1e-9);
+        }
+    }
+    // A gap and a re-initialization end a run: a different person after the
+    // cut is not averaged into the frames before it.
+    let a = synthetic::frame(0, 5.0);
+    let b = synthetic::frame(0, 8.0);
+    let mut clip: Vec<pipeline::Frame> = (0..10).map(|_| posed(a)).collect();
+    clip.push(pipeline::Frame { pose: None, diagnostics: pipeline::Diagnostics::default() });
+    for k in 0..10 {
+        let mut f = posed(if k < 5 { a } else { b });
+        f.diagnostics.reinitialized = k == 5;
+        clip.push(f);
+    }
+    let before = clip.clone();
+    pipeline::scene::smooth_clip(&mut clip, fps, 0.5, &lengths);
+    for (x, y) in clip.iter().zip(&before) {
+        match (x.pose, y.pose) {
+            (Some(p), Some(q)) => {
+                for j in Joint::ALL {
+                    assert!((p.get(j) - q.get(j)).norm() < 1e-6, "{j:?} moved");
+                }
+            }
+            (None, None) => {}
+            _ => panic!("a gap changed"),
+        }
+    }
+    // Off: unchanged.
+    let mut same = before.clone();
+    pipeline::scene::smooth_clip(&mut same, fps, 0.0, &lengths);
+    assert_eq!(same, before);
+}
