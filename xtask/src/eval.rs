@@ -46,6 +46,8 @@ struct Options {
     oracle_branches: bool,
     oracle_floor: Option<f64>,
     per_clip: bool,
+    /// Fixed-lag smoothing instead of whole-clip smoothing, the lag in seconds.
+    lag: Option<f64>,
     print_lengths: bool,
     report: Option<PathBuf>,
     params: Params,
@@ -69,6 +71,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         oracle_branches: false,
         oracle_floor: None,
         per_clip: false,
+        lag: None,
         print_lengths: false,
         report: None,
         params: Params::default(),
@@ -119,6 +122,13 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--quick" => o.quick = true,
             "--per-clip" => o.per_clip = true,
+            "--lag" => {
+                let lag: f64 = value()?.parse().map_err(|_| "--lag SECONDS")?;
+                if !(lag.is_finite() && lag >= 0.0) {
+                    return Err("--lag SECONDS must be a non-negative number".into());
+                }
+                o.lag = Some(lag);
+            }
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
             "--oracle-branches" => o.oracle_branches = true,
@@ -601,13 +611,32 @@ fn evaluate(
             let smoothed;
             let out = if params.clip_smoothing_s > 0.0 {
                 let t = std::time::Instant::now();
-                let mut frames = out.clone();
-                pipeline::scene::smooth_clip(
-                    &mut frames,
-                    view.fps,
-                    params.clip_smoothing_s,
-                    lengths_of_view,
-                );
+                let frames = match o.lag {
+                    // Streaming with a fixed lag: each frame smoothed with at
+                    // most `lag` frames after it.
+                    Some(lag) => {
+                        let mut s = pipeline::scene::FixedLag::new(
+                            view.fps,
+                            params.clip_smoothing_s,
+                            (lag * view.fps).round() as usize,
+                            *lengths_of_view,
+                        );
+                        let mut v: Vec<pipeline::Frame> =
+                            out.iter().filter_map(|f| s.push(*f)).collect();
+                        v.extend(s.finish());
+                        v
+                    }
+                    None => {
+                        let mut frames = out.clone();
+                        pipeline::scene::smooth_clip(
+                            &mut frames,
+                            view.fps,
+                            params.clip_smoothing_s,
+                            lengths_of_view,
+                        );
+                        frames
+                    }
+                };
                 sc.smooth_seconds += t.elapsed().as_secs_f64();
                 smoothed = frames;
                 &smoothed
@@ -1133,6 +1162,8 @@ mod tests {
         assert!(!o.ablation && o.depth_range && o.input == Input::Noise(2.0));
         let o = parse(&args(&["--data", "x", "--per-clip", "--oracle-floor", "2.5"])).unwrap();
         assert!(o.per_clip && o.oracle_floor == Some(2.5));
+        assert_eq!(parse(&args(&["--data", "x", "--lag", "0.2"])).unwrap().lag, Some(0.2));
+        assert!(parse(&args(&["--data", "x", "--lag", "-1"])).is_err());
         assert!(parse(&args(&["--data", "x", "--oracle-floor", "up"])).is_err());
         assert_eq!(
             parse(&args(&["--data", "x", "--mode", "paper"])).unwrap().params,

@@ -230,13 +230,7 @@ pub fn smooth_clip(
     sigma_s: f64,
     lengths: &[f64; skeleton::NUM_BONES],
 ) {
-    if !(sigma_s > 0.0 && fps > 0.0 && sigma_s.is_finite() && fps.is_finite()) {
-        return;
-    }
-    let sigma = sigma_s * fps;
-    let reach = (2.0 * sigma).ceil() as usize;
-    let weights: Vec<f64> =
-        (0..=reach).map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp()).collect();
+    let Some(weights) = gaussian(fps, sigma_s) else { return };
     // Runs of consecutive posed frames.
     let mut start = 0;
     while start < frames.len() {
@@ -256,49 +250,158 @@ pub fn smooth_clip(
     }
 }
 
+/// The Gaussian weights of offsets `0..=reach` frames for `sigma_s` at `fps`,
+/// `reach` two standard deviations; `None` when smoothing is off.
+fn gaussian(fps: f64, sigma_s: f64) -> Option<Vec<f64>> {
+    if !(sigma_s > 0.0 && fps > 0.0 && sigma_s.is_finite() && fps.is_finite()) {
+        return None;
+    }
+    let sigma = sigma_s * fps;
+    let reach = (2.0 * sigma).ceil() as usize;
+    Some((0..=reach).map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp()).collect())
+}
+
 /// [`smooth_clip`] over one run of posed frames.
 fn smooth_run(run: &mut [crate::Frame], weights: &[f64], lengths: &[f64; skeleton::NUM_BONES]) {
-    const N: usize = skeleton::NUM_JOINTS;
-    // Root, then root-relative joints, per frame.
-    let rel: Vec<[Vector3<f64>; N]> = run
-        .iter()
-        .map(|f| {
-            let p = f.pose.map_or([Point3::origin(); N], |p| p.positions_m);
-            let root = p[0].coords;
-            std::array::from_fn(|j| if j == 0 { root } else { p[j].coords - root })
-        })
-        .collect();
+    let poses: Vec<Pose3> = run.iter().filter_map(|f| f.pose).collect();
     let reach = weights.len() - 1;
     for (i, f) in run.iter_mut().enumerate() {
         let Some(pose) = &mut f.pose else { continue };
         let lo = i.saturating_sub(reach);
-        let hi = (i + reach + 1).min(rel.len());
-        let mut acc = [Vector3::zeros(); N];
-        let mut total = 0.0;
-        for (k, r) in rel[lo..hi].iter().enumerate() {
-            let w = weights[(lo + k).abs_diff(i)];
-            for j in 0..N {
-                acc[j] += w * r[j];
-            }
-            total += w;
+        let hi = (i + reach + 1).min(poses.len());
+        let window = (lo..hi).map(|k| (weights[k.abs_diff(i)], &poses[k]));
+        pose.positions_m = weighted_pose(window, lengths);
+    }
+}
+
+/// The weighted average of the root and of the root-relative joints of the
+/// poses in `window`, with every bone then set to its length along its
+/// averaged direction, parent first (a degenerate direction keeps the first
+/// pose's).
+fn weighted_pose<'a>(
+    window: impl Iterator<Item = (f64, &'a Pose3)>,
+    lengths: &[f64; skeleton::NUM_BONES],
+) -> [Point3<f64>; skeleton::NUM_JOINTS] {
+    const N: usize = skeleton::NUM_JOINTS;
+    let mut acc = [Vector3::zeros(); N];
+    let mut total = 0.0;
+    let mut first = None;
+    for (w, q) in window {
+        first.get_or_insert(*q);
+        let root = q.positions_m[0].coords;
+        acc[0] += w * root;
+        for (a, p) in acc.iter_mut().zip(&q.positions_m).skip(1) {
+            *a += w * (p.coords - root);
         }
-        let root = acc[0] / total;
-        let mut smoothed = [Point3::from(root); N];
-        for j in 1..N {
-            smoothed[j] = Point3::from(root + acc[j] / total);
+        total += w;
+    }
+    let Some(first) = first.filter(|_| total > 0.0) else { return [Point3::origin(); N] };
+    let root = acc[0] / total;
+    let mut smoothed = [Point3::from(root); N];
+    for (s, a) in smoothed.iter_mut().zip(&acc).skip(1) {
+        *s = Point3::from(root + a / total);
+    }
+    for j in &Joint::ALL[1..] {
+        let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
+        let d = smoothed[j.index()] - smoothed[parent.index()];
+        let direction = if d.norm() > 1e-12 { d } else { first.get(*j) - first.get(parent) };
+        let norm = direction.norm();
+        if norm > 1e-12 {
+            smoothed[j.index()] =
+                smoothed[parent.index()] + direction * (lengths[bone.index()] / norm);
         }
-        // Bones back to their lengths along their smoothed directions.
-        for j in &Joint::ALL[1..] {
-            let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
-            let d = smoothed[j.index()] - smoothed[parent.index()];
-            let n = d.norm();
-            let direction = if n > 1e-12 { d / n } else { pose.get(*j) - pose.get(parent) };
-            let norm = direction.norm();
-            if norm > 1e-12 {
-                smoothed[j.index()] =
-                    smoothed[parent.index()] + direction * (lengths[bone.index()] / norm);
-            }
+    }
+    smoothed
+}
+
+/// Fixed-lag smoothing for streams: each frame pushed comes back `lag` frames
+/// later, smoothed like [`smooth_clip`] over the Gaussian window clipped to the
+/// frames seen so far (at most `lag` after it, all of the window before it).
+/// It holds the last `2 sigma + lag + 1` frames in a buffer sized once; a push
+/// allocates nothing.
+#[derive(Debug)]
+pub struct FixedLag {
+    lag: usize,
+    weights: Vec<f64>,
+    lengths: [f64; skeleton::NUM_BONES],
+    /// The frames not yet returned and the window before them, oldest first.
+    buffer: std::collections::VecDeque<crate::Frame>,
+    capacity: usize,
+    /// Frames pushed but not yet returned.
+    pending: usize,
+}
+
+impl FixedLag {
+    /// A smoother for frames at `fps` with the Gaussian of `sigma_s` seconds
+    /// (0: off, frames come back unchanged, still `lag` late) and a lag of
+    /// `lag` frames.
+    pub fn new(fps: f64, sigma_s: f64, lag: usize, lengths: [f64; skeleton::NUM_BONES]) -> Self {
+        let weights = gaussian(fps, sigma_s).unwrap_or_default();
+        let reach = weights.len().saturating_sub(1);
+        let capacity = reach + lag + 1;
+        Self {
+            lag,
+            weights,
+            lengths,
+            buffer: std::collections::VecDeque::with_capacity(capacity),
+            capacity,
+            pending: 0,
         }
-        pose.positions_m = smoothed;
+    }
+
+    /// The lag, frames.
+    pub fn lag(&self) -> usize {
+        self.lag
+    }
+
+    /// Takes the next lifted frame; returns the frame `lag` frames before it,
+    /// smoothed, once that many have been pushed.
+    pub fn push(&mut self, frame: crate::Frame) -> Option<crate::Frame> {
+        if self.buffer.len() == self.capacity {
+            self.buffer.pop_front();
+        }
+        self.buffer.push_back(frame);
+        self.pending += 1;
+        (self.pending > self.lag).then(|| self.emit())
+    }
+
+    /// The frames still held, smoothed with what came after them, at the end of
+    /// a stream.
+    pub fn finish(&mut self) -> impl Iterator<Item = crate::Frame> + '_ {
+        std::iter::from_fn(move || (self.pending > 0).then(|| self.emit()))
+    }
+
+    /// Returns the oldest pending frame, smoothed, and marks it returned.
+    fn emit(&mut self) -> crate::Frame {
+        let i = self.buffer.len() - self.pending;
+        self.pending -= 1;
+        let mut out = self.buffer[i];
+        if out.pose.is_none() || self.weights.is_empty() {
+            return out;
+        }
+        // The run around frame i: no gap, no re-initialization in between.
+        let same_run = |a: &crate::Frame, b: &crate::Frame| {
+            a.pose.is_some() && b.pose.is_some() && !b.diagnostics.reinitialized
+        };
+        let reach = self.weights.len() - 1;
+        let mut lo = i;
+        while lo > i.saturating_sub(reach) && same_run(&self.buffer[lo - 1], &self.buffer[lo]) {
+            lo -= 1;
+        }
+        let mut hi = i + 1;
+        while hi < self.buffer.len()
+            && hi <= i + reach
+            && same_run(&self.buffer[hi - 1], &self.buffer[hi])
+        {
+            hi += 1;
+        }
+        let buffer = &self.buffer;
+        let window = (lo..hi)
+            .filter_map(|k| buffer[k].pose.as_ref().map(|p| (self.weights[k.abs_diff(i)], p)));
+        let smoothed = weighted_pose(window, &self.lengths);
+        if let Some(p) = &mut out.pose {
+            p.positions_m = smoothed;
+        }
+        out
     }
 }

@@ -1,4 +1,5 @@
-//! The lifter allocates nothing per frame in the steady state.
+//! The lifter, and the fixed-lag smoother after it, allocate nothing per frame
+//! in the steady state.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -48,12 +49,16 @@ fn steady_state_lifting_allocates_nothing() {
     for f in &inputs[..50] {
         lifter.lift(f).unwrap();
     }
+    let mut smoother = pipeline::scene::FixedLag::new(50.0, 0.2, 10, synthetic::LENGTHS_M);
     COUNT.with(|c| c.set(0));
     ON.with(|c| c.set(true));
+    let mut returned = 0;
     for f in &inputs[50..] {
-        lifter.lift(f).unwrap();
+        let lifted = lifter.lift(f).unwrap();
+        returned += usize::from(smoother.push(lifted).is_some());
     }
     ON.with(|c| c.set(false));
     let n = COUNT.with(Cell::get);
     assert_eq!(n, 0, "250 warm frames allocated {n} times");
+    assert_eq!(returned, 250 - 10);
 }

@@ -137,23 +137,28 @@ fn posed(p: Pose3) -> pipeline::Frame {
     pipeline::Frame { pose: Some(p), diagnostics: pipeline::Diagnostics::default() }
 }
 
+/// `truth` with every joint moved by seeded Gaussian noise of `sigma_m` per axis.
+fn jittered(truth: &[Pose3], sigma_m: f64, seed: u64) -> Vec<pipeline::Frame> {
+    let mut rng = graphopt::testing::Rng::new(seed);
+    truth
+        .iter()
+        .map(|t| {
+            let mut p = *t;
+            for q in &mut p.positions_m {
+                *q += sigma_m * Vector3::new(rng.normal(), rng.normal(), rng.normal());
+            }
+            posed(p)
+        })
+        .collect()
+}
+
 #[test]
 fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
     let fps = 50.0;
     let truth = synthetic::motion(300, 5.0);
     let lengths = synthetic::LENGTHS_M;
-    // Jitter every joint by up to 3 cm, seeded.
-    let mut rng = graphopt::testing::Rng::new(7);
-    let mut frames: Vec<pipeline::Frame> = truth
-        .iter()
-        .map(|t| {
-            let mut p = *t;
-            for q in &mut p.positions_m {
-                *q += 0.03 * Vector3::new(rng.normal(), rng.normal(), rng.normal()) / 3f64.sqrt();
-            }
-            posed(p)
-        })
-        .collect();
+    // Jitter every joint by 3 cm RMS, seeded.
+    let mut frames = jittered(&truth, 0.03 / 3f64.sqrt(), 7);
     let error = |frames: &[pipeline::Frame]| {
         frames
             .iter()
@@ -202,4 +207,48 @@ fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
     let mut same = before.clone();
     pipeline::scene::smooth_clip(&mut same, fps, 0.0, &lengths);
     assert_eq!(same, before);
+}
+
+#[test]
+fn fixed_lag_smoothing_delays_by_its_lag_and_matches_the_clip_when_the_lag_covers_the_window() {
+    let fps = 50.0;
+    let lengths = synthetic::LENGTHS_M;
+    let mut frames = jittered(&synthetic::motion(200, 5.0), 0.02, 11);
+    frames[80].pose = None;
+    frames[81].diagnostics.reinitialized = true;
+    let mut clip = frames.clone();
+    pipeline::scene::smooth_clip(&mut clip, fps, 0.1, &lengths);
+    for lag in [0usize, 3, 10, 25] {
+        let mut s = pipeline::scene::FixedLag::new(fps, 0.1, lag, lengths);
+        let mut out = Vec::new();
+        for (k, f) in frames.iter().enumerate() {
+            let back = s.push(*f);
+            assert_eq!(back.is_some(), k >= lag, "lag {lag}, frame {k}");
+            out.extend(back);
+        }
+        out.extend(s.finish());
+        assert_eq!(out.len(), frames.len());
+        let worst = out
+            .iter()
+            .zip(&clip)
+            .filter_map(|(a, b)| a.pose.zip(b.pose))
+            .map(|(a, b)| {
+                Joint::ALL.iter().map(|&j| (a.get(j) - b.get(j)).norm()).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        // 0.1 s at 50 Hz reaches 10 frames: a lag of 10 or more sees the whole window.
+        if lag >= 10 {
+            assert!(worst < 1e-12, "lag {lag}: {worst} m from the clip's smoothing");
+        } else {
+            assert!(worst > 1e-6, "lag {lag} cannot see the whole window");
+        }
+        assert!(out[80].pose.is_none());
+        for f in &out {
+            if let Some(p) = f.pose {
+                for (got, want) in p.bone_lengths_m().iter().zip(&lengths) {
+                    assert!((got - want).abs() < 1e-9);
+                }
+            }
+        }
+    }
 }
