@@ -603,78 +603,59 @@ fn evaluate(
             }
         };
         sc.lengths.extend_from_slice(&lengths);
-        for ((view, (out, seconds)), lengths_of_view) in s.views.iter().zip(&lifted).zip(&lengths) {
+        for ((view, (out, seconds)), lengths) in s.views.iter().zip(&lifted).zip(&lengths) {
             sc.lift_seconds += seconds;
-            let before =
-                sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
-            // Whole-clip mode: the lifted clip smoothed (off when 0).
-            let smoothed;
-            let out = if params.clip_smoothing_s > 0.0 {
-                let t = std::time::Instant::now();
-                let frames = match o.lag {
-                    // Streaming with a fixed lag: each frame smoothed with at
-                    // most `lag` frames after it.
-                    Some(lag) => {
-                        let mut s = pipeline::scene::FixedLag::new(
-                            view.fps,
-                            params.clip_smoothing_s,
-                            (lag * view.fps).round() as usize,
-                            *lengths_of_view,
-                        );
-                        let mut v: Vec<pipeline::Frame> =
-                            out.iter().filter_map(|f| s.push(*f)).collect();
-                        v.extend(s.finish());
-                        v
-                    }
-                    None => {
-                        let mut frames = out.clone();
-                        pipeline::scene::smooth_clip(
-                            &mut frames,
-                            view.fps,
-                            params.clip_smoothing_s,
-                            lengths_of_view,
-                        );
-                        frames
-                    }
-                };
-                sc.smooth_seconds += t.elapsed().as_secs_f64();
-                smoothed = frames;
-                &smoothed
-            } else {
-                out
-            };
-            let floored;
-            let out = match o.oracle_floor {
-                Some(pitch_error) => {
-                    floored = oracle_floor(view, out, params, pitch_error);
-                    &floored
-                }
-                None => out,
-            };
-            score_view(&mut sc, view, out, params, o.oracle_branches);
-            for f in out {
-                if let Some(p) = &f.pose {
-                    let worst = p
-                        .bone_lengths_m()
-                        .iter()
-                        .zip(lengths_of_view)
-                        .map(|(a, b)| (a - b).abs() / b)
-                        .fold(0.0, f64::max);
-                    sc.bone_off.0 += usize::from(worst > 0.01);
-                    sc.bone_off.1 = sc.bone_off.1.max(worst);
-                }
-            }
-            let after =
-                sc.per_action.values().fold((0.0, 0), |a, v| (a.0 + v.kept_sum, a.1 + v.kept));
-            let e = sc.per_subject.entry(s.name.clone()).or_default();
-            e.0 += after.0 - before.0;
-            e.1 += after.1 - before.1;
+            let out = finish_view(&mut sc, view, out, lengths, params, o);
+            score_view(&mut sc, &s.name, view, &out, lengths, params, o.oracle_branches);
         }
     }
     Ok(sc)
 }
 
-/// Adds one lifted view to the scores.
+/// What follows the lifter for one view: the whole-clip smoothing (or, with
+/// `--lag`, the fixed-lag one; off when `clip_smoothing_s` is 0), then the
+/// `--oracle-floor` diagnostic. The smoothing is timed into `sc`.
+fn finish_view(
+    sc: &mut Scores,
+    view: &View,
+    out: &[pipeline::Frame],
+    lengths: &[f64; 14],
+    params: &Params,
+    o: &Options,
+) -> Vec<pipeline::Frame> {
+    let mut frames = out.to_vec();
+    if params.clip_smoothing_s > 0.0 {
+        let t = std::time::Instant::now();
+        match o.lag {
+            // Streaming with a fixed lag: each frame smoothed with at most
+            // `lag` seconds after it.
+            Some(lag) => {
+                let lag = (lag * view.fps).round() as usize;
+                let mut s = pipeline::scene::FixedLag::new(
+                    view.fps,
+                    params.clip_smoothing_s,
+                    lag,
+                    *lengths,
+                );
+                let mut v: Vec<pipeline::Frame> = out.iter().filter_map(|f| s.push(*f)).collect();
+                v.extend(s.finish());
+                frames = v;
+            }
+            None => pipeline::scene::smooth_clip(
+                &mut frames,
+                view.fps,
+                params.clip_smoothing_s,
+                lengths,
+            ),
+        }
+        sc.smooth_seconds += t.elapsed().as_secs_f64();
+    }
+    match o.oracle_floor {
+        Some(pitch_error) => oracle_floor(view, &frames, params, pitch_error),
+        None => frames,
+    }
+}
+
 /// Diagnostic (`--oracle-branches`): every joint, parent first, moved to
 /// whichever of the two points on its camera ray at its lifted bone length
 /// from its (possibly moved) parent is closer to the truth, after Eq. 37's
@@ -758,10 +739,14 @@ fn wrong_sides(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], counts: &mut [(usi
     }
 }
 
+/// Adds one lifted view of `subject`, lifted with bone lengths `lengths`, to
+/// the scores.
 fn score_view(
     sc: &mut Scores,
+    subject: &str,
     view: &View,
     out: &[pipeline::Frame],
+    lengths: &[f64; 14],
     params: &Params,
     oracle: bool,
 ) {
@@ -800,6 +785,14 @@ fn score_view(
             o_acc.0 += usize::from(fx * d.orientation > 0.0);
         }
         let Some(pose) = f.pose else { continue };
+        let worst = pose
+            .bone_lengths_m()
+            .iter()
+            .zip(lengths)
+            .map(|(a, b)| (a - b).abs() / b)
+            .fold(0.0, f64::max);
+        sc.bone_off.0 += usize::from(worst > 0.01);
+        sc.bone_off.1 = sc.bone_off.1.max(worst);
         let pose = if oracle { oracle_branches(&pose, t, params.supposed_depth_m) } else { pose };
         wrong_sides(&pose, t, &mut sc.wrong_side);
         let scale = t[0].z / params.supposed_depth_m;
@@ -825,6 +818,9 @@ fn score_view(
         if change < params.depth_threshold_m {
             acc.kept_sum += e;
             acc.kept += 1;
+            let by_subject = sc.per_subject.entry(subject.to_string()).or_default();
+            by_subject.0 += e;
+            by_subject.1 += 1;
             for j in 1..15 {
                 let d = (pose.positions_m[j] - root) * scale - (t[j] - t[0]);
                 sc.per_joint[j] += d.norm() * 1000.0;
