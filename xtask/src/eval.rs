@@ -394,6 +394,19 @@ impl Scores {
         s / n.max(1) as f64
     }
 
+    /// Mean LM iterations per solved frame: legs, upper body.
+    pub(crate) fn iterations_per_frame(&self) -> [f64; 2] {
+        let solved = self.reprojection_px.len().max(1) as f64;
+        self.iterations.map(|i| i as f64 / solved)
+    }
+
+    /// Per joint, the mean signed and mean absolute depth error over the kept
+    /// frames, mm.
+    pub(crate) fn depth_errors(&self) -> [(f64, f64); 15] {
+        let n = self.per_joint_n.max(1) as f64;
+        std::array::from_fn(|j| (self.depth_bias[j] / n, self.depth_abs[j] / n))
+    }
+
     /// Per subject, Eq. 37 MPJPE over the kept frames, mm.
     pub(crate) fn per_subject_kept(&self) -> Vec<(String, f64)> {
         self.per_subject.iter().map(|(k, (s, n))| (k.clone(), s / (*n).max(1) as f64)).collect()
@@ -568,15 +581,7 @@ fn evaluate(
                 } else {
                     props
                 };
-                let mut est = pipeline::bone_lengths(&props, spine);
-                if let Some(k) = std::env::var("LSCALE").ok().and_then(|v| v.parse::<f64>().ok()) {
-                    let all = std::env::var_os("LSCALE_ALL").is_some();
-                    for (i, l) in est.iter_mut().enumerate() {
-                        if all || i > 0 {
-                            *l *= k;
-                        }
-                    }
-                }
+                let est = pipeline::bone_lengths(&props, spine);
                 if o.print_lengths && pass == Pass::Timed {
                     let gt = skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale);
                     let ratios: Vec<String> =
@@ -717,9 +722,9 @@ fn oracle_floor(
         .collect()
 }
 
-/// Bones whose child lies farther than this along its camera ray from its
-/// parent than the other way, in the truth, metres: only there does the depth
-/// side of the bone matter for the error (issue 14's diagnostic).
+/// A bone's depth side counts only where its true child lies farther than this
+/// from its parent along the child's camera ray, metres: nearer, the two sides
+/// are close and the choice hardly matters (issue 14's diagnostic).
 const SIDE_MATTERS_M: f64 = 0.05;
 
 /// Adds to `counts`, per bone (by child joint), whether the lifted pose puts
@@ -836,12 +841,7 @@ fn score_view(
 /// of Section 3.3, added one by one, then the rules beyond the paper (the Head
 /// rule, the ankle rule, the limb bounds); the last step is `base`.
 fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
-    let mut p = base.clone();
-    p.corrections.head_front = false;
-    p.corrections.ankle_deeper = false;
-    p.proportion_bounds = false;
-    p.exact_bone_lengths = false;
-    p.clip_smoothing_s = 0.0;
+    let mut p = base.without_extensions();
     let paper = p.clone();
     p.terms.bone_length = 0.0;
     p.terms.orientation = 0.0;
@@ -867,28 +867,26 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     p.corrections.arms = base.corrections.arms;
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
-    // Beyond the paper, each added only where `base` has it.
-    for (name, on) in [
-        ("+head", base.corrections.head_front),
-        ("+ankle", base.corrections.ankle_deeper),
-        ("+bounds", base.proportion_bounds),
-        ("+exact", base.exact_bone_lengths),
-        ("+smooth", base.clip_smoothing_s > 0.0),
-    ] {
-        if !on {
-            continue;
+    // Beyond the paper, each taken from `base`: a step only where it changes something.
+    let beyond: [(&'static str, TakeFromBase); 5] = [
+        ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
+        ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
+        ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
+        ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
+        ("+smooth", |p, b| p.clip_smoothing_s = b.clip_smoothing_s),
+    ];
+    for (name, add) in beyond {
+        let before = p.clone();
+        add(&mut p, base);
+        if p != before {
+            steps.push((name, p.clone()));
         }
-        match name {
-            "+head" => p.corrections.head_front = true,
-            "+ankle" => p.corrections.ankle_deeper = true,
-            "+bounds" => p.proportion_bounds = true,
-            "+exact" => p.exact_bone_lengths = true,
-            _ => p.clip_smoothing_s = base.clip_smoothing_s,
-        }
-        steps.push((name, p.clone()));
     }
     steps
 }
+
+/// Sets one of `Params`' fields to the base's value (an ablation step).
+type TakeFromBase = fn(&mut Params, &Params);
 
 /// Depth ranges `T` of Figure 17, metres.
 const DEPTH_RANGES_M: [f64; 8] = [0.3, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0];

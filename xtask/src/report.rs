@@ -155,12 +155,10 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         })
         .collect();
     let _ = writeln!(out, "Per joint (mm, kept frames): {}.\n", joints.join(", "));
-    let solved = m.reprojection_px.len().max(1) as f64;
+    let [legs, upper] = m.iterations_per_frame();
     let _ = writeln!(
         out,
-        "LM iterations per solved frame: legs {:.2}, upper body {:.2}. Whole-clip smoothing: {:.0} frames per second (one thread; off when 0).\n",
-        m.iterations[0] as f64 / solved,
-        m.iterations[1] as f64 / solved,
+        "LM iterations per solved frame: legs {legs:.2}, upper body {upper:.2}. Whole-clip smoothing: {:.0} frames per second (one thread; off when 0).\n",
         if m.smooth_seconds > 0.0 { m.lifted_frames as f64 / m.smooth_seconds } else { 0.0 }
     );
     let subjects: Vec<String> =
@@ -173,16 +171,12 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         m.bone_off.0,
         100.0 * m.bone_off.1
     );
+    let errors = m.depth_errors();
     let depth: Vec<String> = Joint::ALL[1..]
         .iter()
         .map(|j| {
-            let n = m.per_joint_n.max(1) as f64;
-            format!(
-                "{} {:+.0}/{:.0}",
-                j.name(),
-                m.depth_bias[j.index()] / n,
-                m.depth_abs[j.index()] / n
-            )
+            let (signed, absolute) = errors[j.index()];
+            format!("{} {signed:+.0}/{absolute:.0}", j.name())
         })
         .collect();
     let _ = writeln!(
@@ -313,10 +307,10 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "mpjpe_all_frames_mm": { "per_action": per(&crate::eval::ActionSums::all_mm), "average": weighted(&|v| (v.all_sum, v.all)) },
         "pa_mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::pa_mm), "average": weighted(&|v| (v.pa_sum, v.all)) },
         "mpjpe_per_subject_mm": by_subject(&m.per_subject_kept()),
-        "lm_iterations_per_frame": { "legs": m.iterations[0] as f64 / m.reprojection_px.len().max(1) as f64, "upper": m.iterations[1] as f64 / m.reprojection_px.len().max(1) as f64 },
+        "lm_iterations_per_frame": { "legs": m.iterations_per_frame()[0], "upper": m.iterations_per_frame()[1] },
         "depth_error_mm": Value::Object(Joint::ALL[1..].iter().map(|j| {
-            let n = m.per_joint_n.max(1) as f64;
-            (j.name().to_string(), json!({ "signed": m.depth_bias[j.index()] / n, "absolute": m.depth_abs[j.index()] / n }))
+            let (signed, absolute) = m.depth_errors()[j.index()];
+            (j.name().to_string(), json!({ "signed": signed, "absolute": absolute }))
         }).collect()),
         "wrong_side": Value::Object(Joint::ALL[1..].iter().map(|j| (bone_name(*j), json!(m.wrong_side_rates()[j.index()]))).collect()),
         "per_joint_mm": Value::Object(Joint::ALL[1..].iter().map(|j| (j.name().to_string(), json!(m.per_joint[j.index()] / m.per_joint_n.max(1) as f64))).collect()),

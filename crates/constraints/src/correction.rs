@@ -142,7 +142,8 @@ pub fn front(pose: &Pose3) -> Option<Vector3<f64>> {
     unit(down.cross(&left))
 }
 
-fn leg_joints(side: Side) -> [Joint; 3] {
+/// A leg's joints, hip first: hip, knee, ankle.
+pub fn leg_joints(side: Side) -> [Joint; 3] {
     match side {
         Side::Left => [Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle],
         Side::Right => [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle],

@@ -166,10 +166,10 @@ impl LiftedFrame {
     }
 }
 
-/// How to lift.
 /// The frame rate whole-clip smoothing assumes when the input gives none.
 const ASSUMED_FPS: f64 = 30.0;
 
+/// How to lift.
 #[derive(Clone, Debug)]
 pub(crate) struct Options {
     /// Algorithm parameters.

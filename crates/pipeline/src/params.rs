@@ -223,7 +223,13 @@ impl Params {
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
-        let mut p = Self::default();
+        Self::default().without_extensions()
+    }
+
+    /// These parameters with every rule beyond the paper switched off (see
+    /// [`Params::paper`]); the rest, the paper's terms and corrections, as they are.
+    pub fn without_extensions(&self) -> Self {
+        let mut p = self.clone();
         p.corrections.head_front = false;
         p.corrections.ankle_deeper = false;
         p.proportion_bounds = false;

@@ -13,7 +13,7 @@
 //! unchanged.
 
 use camera::{Intersections, Ray, dual_point};
-use constraints::{LegRules, Side, is_leg_reversed};
+use constraints::{LegRules, Side, is_leg_reversed, leg_joints};
 use nalgebra::{Point3, Unit, Vector3};
 use skeleton::{Joint, Pose3};
 
@@ -31,22 +31,6 @@ impl Floor {
     /// Height of `p` above the floor, metres.
     pub fn height(&self, p: &Point3<f64>) -> f64 {
         self.up.dot(&p.coords) - self.offset
-    }
-
-    /// The camera's height above the floor, metres (at the lifter's scale).
-    pub fn camera_height(&self) -> f64 {
-        -self.offset
-    }
-
-    /// The camera's pitch, degrees: the angle of its optical axis below the
-    /// horizon (positive looking down).
-    pub fn camera_pitch_deg(&self) -> f64 {
-        (-self.up.z).asin().to_degrees()
-    }
-
-    /// The camera's roll, degrees: the tilt of its image rows against the horizon.
-    pub fn camera_roll_deg(&self) -> f64 {
-        self.up.x.atan2(-self.up.y).to_degrees()
     }
 }
 
@@ -79,19 +63,12 @@ impl Default for LegChoice {
     }
 }
 
-fn leg(side: Side) -> [Joint; 3] {
-    match side {
-        Side::Left => [Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle],
-        Side::Right => [Joint::RightHip, Joint::RightKnee, Joint::RightAnkle],
-    }
-}
-
 /// A leg's branch candidates `(knee, ankle)`: index 0 is the pose's own, then
 /// the ankle flipped about the knee, then the knee flipped about the hip with
 /// the ankle's two solutions at its shin length from the new knee. Missing
 /// entries are `None`.
 pub fn leg_candidates(pose: &Pose3, side: Side) -> [Option<(Point3<f64>, Point3<f64>)>; 4] {
-    let [h, k, a] = leg(side).map(|j| pose.get(j));
+    let [h, k, a] = leg_joints(side).map(|j| pose.get(j));
     let shin = (a - k).norm();
     let mut out = [None; 4];
     out[0] = Some((k, a));
@@ -120,7 +97,7 @@ pub fn choose_legs(pose: &mut Pose3, floor: &Floor, w: &LegChoice) -> [bool; 2] 
     // Per leg and candidate: (below-floor and rule cost, ankle height).
     let mut leg_cost = [[None; 4]; 2];
     for (l, side) in sides.iter().enumerate() {
-        let [_, knee, ankle] = leg(*side);
+        let [_, knee, ankle] = leg_joints(*side);
         for (c, cand) in cands[l].iter().enumerate() {
             let Some((k, a)) = cand else { continue };
             let (hk, ha) = (floor.height(k), floor.height(a));
@@ -152,7 +129,7 @@ pub fn choose_legs(pose: &mut Pose3, floor: &Floor, w: &LegChoice) -> [bool; 2] 
             continue;
         }
         if let Some((k, a)) = cands[l][c] {
-            let [_, knee, ankle] = leg(*side);
+            let [_, knee, ankle] = leg_joints(*side);
             pose.positions_m[knee.index()] = k;
             pose.positions_m[ankle.index()] = a;
             changed[l] = true;
@@ -185,9 +162,8 @@ pub fn deeper_leaf(pose: &mut Pose3, child: Joint) -> bool {
 /// parent nearest to where it was, which keeps its pixel; where the ray passes
 /// farther from the parent than the bone reaches, the joint goes to its bone
 /// length from the parent in the direction it had, off its ray by the least
-/// needed. Returns the largest distance a joint moved, metres.
-pub fn exact_lengths(pose: &mut Pose3, lengths: &[f64; skeleton::NUM_BONES]) -> f64 {
-    let mut moved = 0.0f64;
+/// needed.
+pub fn exact_lengths(pose: &mut Pose3, lengths: &[f64; skeleton::NUM_BONES]) {
     for j in &Joint::ALL[1..] {
         let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
         let (c, p) = (pose.get(*j), pose.get(parent));
@@ -206,11 +182,9 @@ pub fn exact_lengths(pose: &mut Pose3, lengths: &[f64; skeleton::NUM_BONES]) -> 
             (n > 1e-12).then(|| p + d * (length / n))
         });
         if let Some(new) = new {
-            moved = moved.max((new - c).norm());
             pose.positions_m[j.index()] = new;
         }
     }
-    moved
 }
 
 /// Whole-clip smoothing, for files (not the streaming lifter): each frame's
@@ -239,15 +213,19 @@ pub fn smooth_clip(
             continue;
         }
         let mut end = start + 1;
-        while end < frames.len()
-            && frames[end].pose.is_some()
-            && !frames[end].diagnostics.reinitialized
-        {
+        while end < frames.len() && same_run(&frames[end - 1], &frames[end]) {
             end += 1;
         }
         smooth_run(&mut frames[start..end], &weights, lengths);
         start = end;
     }
+}
+
+/// Whether `next`, the frame after `previous`, continues its run: both posed,
+/// and `next` not re-initialized (a jump or a fresh start: another person, or
+/// a cut). No smoothing window spans two runs.
+fn same_run(previous: &crate::Frame, next: &crate::Frame) -> bool {
+    previous.pose.is_some() && next.pose.is_some() && !next.diagnostics.reinitialized
 }
 
 /// The Gaussian weights of offsets `0..=reach` frames for `sigma_s` at `fps`,
@@ -379,10 +357,7 @@ impl FixedLag {
         if out.pose.is_none() || self.weights.is_empty() {
             return out;
         }
-        // The run around frame i: no gap, no re-initialization in between.
-        let same_run = |a: &crate::Frame, b: &crate::Frame| {
-            a.pose.is_some() && b.pose.is_some() && !b.diagnostics.reinitialized
-        };
+        // The window around frame i, within its run.
         let reach = self.weights.len() - 1;
         let mut lo = i;
         while lo > i.saturating_sub(reach) && same_run(&self.buffer[lo - 1], &self.buffer[lo]) {
