@@ -8,6 +8,12 @@
 //! `#` is a comment. Fields may be separated by any whitespace, blank lines are
 //! allowed, and edges may come before the vertices they name.
 //!
+//! A vertex that only edges name (SE-Sync's files carry no `VERTEX` lines at all)
+//! is added, after the given ones in ascending id order, and its value composed
+//! along a breadth-first spanning tree from the given vertices (or, in a
+//! component with none, from its first vertex at the identity):
+//! [`crate::init::Init::AsGiven`]. [`G2o::given`] tells which vertices the file gave.
+//!
 //! Information matrices that are not positive semi-definite (some public files
 //! have them) are projected onto the PSD cone, `Omega <- V max(Lambda, 0) V^T`,
 //! so that the cost can never go negative; [`G2o::clamped_information`] counts them.
@@ -20,6 +26,7 @@ use nalgebra::{Quaternion, SymmetricEigen, UnitQuaternion};
 use crate::edges::{EdgeSe2, EdgeSe3};
 use crate::error::Error;
 use crate::graph::{Graph, VertexId};
+use crate::init::{Init, Initialized};
 use crate::math::{Matrix3, Matrix6, Vector3};
 use crate::se2::Se2;
 use crate::se3::Se3;
@@ -31,6 +38,9 @@ pub struct G2o {
     pub graph: Graph,
     /// The file's id of each vertex, indexed by [`VertexId::index`].
     pub ids: Vec<i64>,
+    /// Whether the file gave each vertex's value (a `VERTEX` line), indexed by
+    /// [`VertexId::index`]; the others were named only by edges.
+    pub given: Vec<bool>,
     /// Lines with a tag this reader does not understand, by tag.
     pub skipped: BTreeMap<String, usize>,
     /// Edges whose information was not PSD and was clamped.
@@ -40,6 +50,22 @@ pub struct G2o {
 }
 
 impl G2o {
+    /// A graph built in code, to be written with [`write()`]: file ids `0..n` in
+    /// vertex order, every vertex given.
+    pub fn from_graph(graph: Graph) -> Self {
+        let n = graph.vertex_count();
+        let ids: Vec<i64> = (0..n as i64).collect();
+        let index = ids.iter().map(|&id| (id, VertexId(id as u32))).collect();
+        Self {
+            graph,
+            ids,
+            given: vec![true; n],
+            skipped: BTreeMap::new(),
+            clamped_information: 0,
+            index,
+        }
+    }
+
     /// The vertex with the given file id.
     pub fn vertex_id(&self, file_id: i64) -> Option<VertexId> {
         self.index.get(&file_id).copied()
@@ -48,6 +74,16 @@ impl G2o {
     /// Whether any vertex is fixed.
     pub fn has_fixed_vertex(&self) -> bool {
         (0..self.graph.vertex_count()).any(|i| self.graph.is_fixed(VertexId(i as u32)))
+    }
+
+    /// Re-initializes the graph's vertices ([`crate::init::initialize`], with
+    /// [`G2o::given`]).
+    ///
+    /// # Errors
+    ///
+    /// As [`crate::init::initialize`].
+    pub fn initialize(&mut self, init: Init) -> Result<Initialized, Error> {
+        crate::init::initialize(&mut self.graph, init, &self.given)
     }
 }
 
@@ -68,8 +104,8 @@ enum ParsedEdge {
 ///
 /// [`Error::Parse`] naming the 1-based line of a malformed line (wrong field
 /// count, a field that is not a finite number, a zero quaternion, a duplicate
-/// vertex id, an edge or `FIX` naming a vertex that does not exist or has the
-/// wrong type).
+/// vertex id, an edge or `FIX` naming a vertex of the wrong type, a `FIX`
+/// naming a vertex that no line defines or uses).
 pub fn parse(text: &str) -> Result<G2o, Error> {
     let mut vertices: Vec<(i64, Parsed, usize)> = Vec::new();
     let mut edges: Vec<(ParsedEdge, usize)> = Vec::new();
@@ -148,6 +184,37 @@ pub fn parse(text: &str) -> Result<G2o, Error> {
         index.insert(id, vid);
         ids.push(id);
     }
+    // Vertices named only by edges: added at the identity, typed by the edge.
+    let mut missing = BTreeMap::<i64, bool>::new();
+    for (e, line) in &edges {
+        let (i, j, se3) = match e {
+            ParsedEdge::Se2 { i, j, .. } => (*i, *j, false),
+            ParsedEdge::Se3 { i, j, .. } => (*i, *j, true),
+        };
+        for id in [i, j] {
+            if index.contains_key(&id) {
+                continue;
+            }
+            if let Some(&was) = missing.get(&id)
+                && was != se3
+            {
+                return Err(Error::Parse {
+                    line: *line,
+                    message: format!("vertex {id} is named by both SE2 and SE3 edges"),
+                });
+            }
+            missing.insert(id, se3);
+        }
+    }
+    let mut given = vec![true; ids.len()];
+    for (&id, &se3) in &missing {
+        let vid =
+            if se3 { graph.add_vertex(Se3::identity()) } else { graph.add_vertex(Se2::identity()) };
+        is_se3.push(se3);
+        index.insert(id, vid);
+        ids.push(id);
+        given.push(false);
+    }
     let lookup = |id: i64, want_se3: bool, line: usize| -> Result<VertexId, Error> {
         let v = *index
             .get(&id)
@@ -180,7 +247,10 @@ pub fn parse(text: &str) -> Result<G2o, Error> {
         })?;
         graph.set_fixed(v, true);
     }
-    Ok(G2o { graph, ids, skipped, clamped_information: clamped, index })
+    if !missing.is_empty() {
+        crate::init::initialize(&mut graph, Init::AsGiven, &given)?;
+    }
+    Ok(G2o { graph, ids, given, skipped, clamped_information: clamped, index })
 }
 
 /// Reads a g2o file.

@@ -61,6 +61,7 @@ pub use crate::vertex::Vertex;
 
 pub mod edges;
 pub mod g2o;
+pub mod init;
 pub mod math;
 pub mod testing;
 

@@ -25,6 +25,18 @@ pub enum Algorithm {
     /// unconstrained gauge) is damped by `1e-9 * max(diag H)`, growing tenfold
     /// until the factorization succeeds, and counted in the report.
     GaussNewton,
+    /// Powell's dogleg, as GTSAM's `DoglegOptimizer` and Ceres' `DOGLEG`: a trust
+    /// region of radius `Delta` over the tangent step. Each linearization solves
+    /// the Gauss–Newton step `h_gn` (`H h_gn = -g`) and the Cauchy point
+    /// `h_sd = -(g^T g / g^T H g) g`; the step is `h_gn` if it fits in the region,
+    /// else the steepest-descent step cut at `Delta` if even `h_sd` does not, else
+    /// the point where the segment from `h_sd` to `h_gn` leaves the region. With
+    /// the gain ratio `rho` of actual to predicted decrease, the step is accepted
+    /// if `rho > 0`; `Delta` triples (at least to `3 |h|`) if `rho > 0.75` and halves if
+    /// `rho < 0.25`. A rejected step only shrinks `Delta`: the two candidate
+    /// steps are kept, so no new factorization is needed. The first `Delta` is
+    /// [`Params::trust_radius`], or the first Gauss–Newton step's length.
+    Dogleg,
 }
 
 /// Options of [`optimize`]. Every field has a documented default.
@@ -52,8 +64,13 @@ pub struct Params {
     /// cost is still rejected and `lambda` grows by Nielsen's rule, so a poor
     /// start costs iterations, not correctness.
     pub tau: f64,
-    /// LM: give up after this many consecutive rejected steps. Default: `10`.
+    /// LM and dogleg: give up after this many consecutive rejected steps.
+    /// Default: `10`.
     pub max_rejections: usize,
+    /// Dogleg: the initial trust-region radius over the tangent step. `None`
+    /// (the default) starts at the first Gauss–Newton step's length, so that a
+    /// good model is trusted at once; GTSAM starts at `1.0`.
+    pub trust_radius: Option<f64>,
     /// Default: [`LinearSolver::Auto`].
     pub linear_solver: LinearSolver,
 }
@@ -69,6 +86,7 @@ impl Default for Params {
             gradient_tol: 1e-12,
             tau: 1e-10,
             max_rejections: 10,
+            trust_radius: None,
             linear_solver: LinearSolver::Auto,
         }
     }
@@ -359,6 +377,7 @@ impl Workspace {
         let mut report = match params.algorithm {
             Algorithm::LevenbergMarquardt => self.levenberg_marquardt(graph, params)?,
             Algorithm::GaussNewton => self.gauss_newton(graph, params)?,
+            Algorithm::Dogleg => self.dogleg(graph, params)?,
         };
         report.elapsed = start.elapsed();
         Ok(report)
@@ -392,16 +411,8 @@ impl Workspace {
         let mut x_norm = 0.0f64;
         let mut iteration = 0;
         loop {
-            if cost <= params.abs_cost_tol {
-                report.termination = Termination::AbsoluteCost;
-                break;
-            }
-            if self.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) <= params.gradient_tol {
-                report.termination = Termination::Gradient;
-                break;
-            }
-            if iteration >= params.max_iterations {
-                report.termination = Termination::MaxIterations;
+            if let Some(t) = self.converged(cost, iteration, params) {
+                report.termination = t;
                 break;
             }
             iteration += 1;
@@ -546,6 +557,180 @@ impl Workspace {
         report.final_chi2 = chi2;
         report.final_cost = cost;
         Ok(report)
+    }
+
+    fn dogleg(&mut self, graph: &mut Graph, params: &Params) -> Result<Report, Error> {
+        let (mut chi2, mut cost) = self.linearize(graph, 0)?;
+        let mut report = self.empty_report(chi2, cost, Termination::MaxIterations);
+        if self.dim() == 0 || self.active_edges.is_empty() {
+            report.termination = Termination::NothingToOptimize;
+            return Ok(report);
+        }
+        let n = self.dim();
+        let mut gauss_newton = vec![0.0; n];
+        let mut steepest = vec![0.0; n];
+        let mut hg = vec![0.0; n];
+        let mut radius = params.trust_radius.unwrap_or(0.0);
+        let mut x_norm = 0.0f64;
+        let mut iteration = 0;
+        'outer: loop {
+            if let Some(t) = self.converged(cost, iteration, params) {
+                report.termination = t;
+                break;
+            }
+            iteration += 1;
+            // The Cauchy point, from H g over the block storage.
+            self.h_times(&self.gradient, &mut hg);
+            let gg: f64 = self.gradient.iter().map(|g| g * g).sum();
+            let ghg: f64 = self.gradient.iter().zip(&hg).map(|(g, h)| g * h).sum();
+            let alpha = if ghg > 0.0 { gg / ghg } else { 0.0 };
+            for (s, g) in steepest.iter_mut().zip(&self.gradient) {
+                *s = -alpha * g;
+            }
+            // The Gauss-Newton step, damped only if H is singular.
+            let max_diag = self.diag.iter().fold(0.0f64, |m, &d| m.max(d.abs())).max(1e-12);
+            let mut lambda = 0.0;
+            loop {
+                for (s, g) in gauss_newton.iter_mut().zip(&self.gradient) {
+                    *s = -g;
+                }
+                if self.backend.solve(&self.diag, lambda, &mut gauss_newton) {
+                    break;
+                }
+                report.failed_factorizations += 1;
+                lambda = if lambda == 0.0 { 1e-9 * max_diag } else { lambda * 10.0 };
+                if lambda > 1e12 * max_diag {
+                    report.termination = Termination::NoImprovement;
+                    break 'outer;
+                }
+            }
+            let gn_norm = norm(&gauss_newton);
+            let sd_norm = norm(&steepest);
+            if radius <= 0.0 {
+                radius = gn_norm;
+            }
+            let mut rejections = 0;
+            let mut accepted = false;
+            let mut stop = None;
+            while rejections < params.max_rejections {
+                // The dogleg point inside the region.
+                if gn_norm <= radius {
+                    self.step.copy_from_slice(&gauss_newton);
+                } else if sd_norm >= radius {
+                    let scale = radius / sd_norm.max(f64::MIN_POSITIVE);
+                    for (d, s) in self.step.iter_mut().zip(&steepest) {
+                        *d = scale * s;
+                    }
+                } else {
+                    // |sd + beta (gn - sd)| = radius, beta in [0, 1].
+                    let (mut a, mut b) = (0.0, 0.0);
+                    for (s, g) in steepest.iter().zip(&gauss_newton) {
+                        let d = g - s;
+                        a += d * d;
+                        b += s * d;
+                    }
+                    let c = sd_norm * sd_norm - radius * radius;
+                    let beta =
+                        if a > 0.0 { (-b + (b * b - a * c).max(0.0).sqrt()) / a } else { 0.0 };
+                    for ((d, s), g) in self.step.iter_mut().zip(&steepest).zip(&gauss_newton) {
+                        *d = s + beta * (g - s);
+                    }
+                }
+                let step_norm = norm(&self.step);
+                if step_norm <= params.step_tol * (x_norm + params.step_tol) {
+                    stop = Some(Termination::StepSize);
+                    break;
+                }
+                // The model's decrease, -2 g^T h - h^T H h (cost = sum e^T Omega e).
+                self.h_times(&self.step, &mut hg);
+                let predicted: f64 = self
+                    .step
+                    .iter()
+                    .zip(&self.gradient)
+                    .zip(&hg)
+                    .map(|((h, g), hh)| -2.0 * g * h - h * hh)
+                    .sum();
+                self.save_and_apply(graph);
+                let trial = self.linearize(graph, iteration);
+                if let Ok((new_chi2, new_cost)) = trial {
+                    let rho = (cost - new_cost) / predicted;
+                    if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
+                        if rho > 0.75 {
+                            radius = radius.max(3.0 * step_norm);
+                        } else if rho < 0.25 {
+                            radius = 0.5 * step_norm;
+                        }
+                        let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                        x_norm += step_norm;
+                        accepted = true;
+                        (chi2, cost) = (new_chi2, new_cost);
+                        if gain < params.rel_cost_tol {
+                            stop = Some(Termination::RelativeCost);
+                        }
+                        break;
+                    }
+                }
+                // Rejected: back to the previous state and its system (the trial
+                // overwrote g and H); the two candidate steps still hold, so
+                // only the region shrinks and nothing is refactored.
+                self.restore(graph);
+                self.linearize(graph, iteration)?;
+                report.rejected_steps += 1;
+                rejections += 1;
+                radius = 0.25 * step_norm;
+            }
+            if accepted {
+                report.iterations = iteration;
+            }
+            if let Some(t) = stop {
+                report.termination = t;
+                break;
+            }
+            if !accepted {
+                report.termination = Termination::NoImprovement;
+                break;
+            }
+        }
+        report.final_chi2 = chi2;
+        report.final_cost = cost;
+        Ok(report)
+    }
+
+    /// The checks before an LM or dogleg iteration: cost, gradient, iteration limit.
+    fn converged(&self, cost: f64, iteration: usize, params: &Params) -> Option<Termination> {
+        if cost <= params.abs_cost_tol {
+            Some(Termination::AbsoluteCost)
+        } else if self.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) <= params.gradient_tol {
+            Some(Termination::Gradient)
+        } else if iteration >= params.max_iterations {
+            Some(Termination::MaxIterations)
+        } else {
+            None
+        }
+    }
+
+    /// `out = H x` over the upper block storage (diagonal blocks are full).
+    fn h_times(&self, x: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        let offsets = &self.pattern.offsets;
+        for b in &self.pattern.blocks {
+            let (r, c) = (b.row as usize, b.col as usize);
+            let (dr, dc) = self.pattern.block_dims(b);
+            let h = &self.blocks[b.start..b.start + dr * dc];
+            let (or, oc) = (offsets[r], offsets[c]);
+            for j in 0..dc {
+                let col = &h[j * dr..(j + 1) * dr];
+                let xj = x[oc + j];
+                let mut acc = 0.0;
+                for (i, &v) in col.iter().enumerate() {
+                    out[or + i] += v * xj;
+                    acc += v * x[or + i];
+                }
+                if r != c {
+                    out[oc + j] += acc;
+                }
+            }
+        }
     }
 
     /// Saves every free vertex and moves it by its part of `step`.
@@ -790,4 +975,8 @@ pub(crate) fn numeric_jacobians<E: crate::edge::Edge + ?Sized>(
             }
         }
     }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }

@@ -434,3 +434,58 @@ impl Edge for DepthPrior {
         crate::Information::Scalar(self.weight)
     }
 }
+
+/// A harder version of a pose graph: Gaussian noise of `sigma` radians on every
+/// [`crate::edges::EdgeSe2`] and [`crate::edges::EdgeSe3`] rotation measurement
+/// (about each axis, for SE(3)), then the guess re-composed along the odometry
+/// edges `(k, k + 1)` from the first vertex. This is how Carlone et al. built
+/// M3500a, b and c from M3500 (sigma 0.1, 0.2 and 0.3 rad): graphs whose
+/// odometry start lies far from the optimum's basin. Returns the number of edges
+/// perturbed.
+pub fn noisy_rotations(graph: &mut Graph, sigma: f64, seed: u64) -> usize {
+    use crate::edges::{EdgeSe2, EdgeSe3};
+    use crate::math::{UnitQuaternion, Vector3};
+    use crate::{EdgeId, Se2, Se3};
+    let mut rng = Rng::new(seed);
+    let mut perturbed = 0;
+    let mut odometry2 = Vec::new();
+    let mut odometry3 = Vec::new();
+    for e in 0..graph.edge_count() {
+        let id = EdgeId::from_index(e);
+        if let Some(edge) = graph.edge_mut::<EdgeSe2>(id) {
+            let z = &mut edge.measurement;
+            *z = Se2::new(z.translation.x, z.translation.y, z.angle() + sigma * rng.normal());
+            perturbed += 1;
+            let (i, j) = edge.vertices_pair();
+            if j.index() == i.index() + 1 {
+                odometry2.push((i, j, edge.measurement));
+            }
+        } else if let Some(edge) = graph.edge_mut::<EdgeSe3>(id) {
+            let noise = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * sigma;
+            let z = &mut edge.measurement;
+            z.rotation *= UnitQuaternion::from_scaled_axis(noise);
+            perturbed += 1;
+            let (i, j) = edge.vertices_pair();
+            if j.index() == i.index() + 1 {
+                odometry3.push((i, j, edge.measurement));
+            }
+        }
+    }
+    odometry2.sort_by_key(|&(i, _, _)| i.index());
+    for (i, j, z) in odometry2 {
+        if let Some(&xi) = graph.vertex::<Se2>(i)
+            && let Some(xj) = graph.vertex_mut::<Se2>(j)
+        {
+            *xj = xi.compose(&z);
+        }
+    }
+    odometry3.sort_by_key(|&(i, _, _)| i.index());
+    for (i, j, z) in odometry3 {
+        if let Some(&xi) = graph.vertex::<Se3>(i)
+            && let Some(xj) = graph.vertex_mut::<Se3>(j)
+        {
+            *xj = xi.compose(&z);
+        }
+    }
+    perturbed
+}

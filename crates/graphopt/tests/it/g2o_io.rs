@@ -51,9 +51,9 @@ fn malformed_lines_name_their_line_number() {
     parse_error("VERTEX_SE2 x 0 0 0\n", 1, "bad vertex id");
     parse_error("VERTEX_SE2 0 0 0 0\n\nVERTEX_SE2 0 1 1 1\n", 3, "defined twice");
     parse_error(
-        "VERTEX_SE2 0 0 0 0\nEDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\n",
+        "EDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\nEDGE_SE3:QUAT 7 8 0 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n",
         2,
-        "vertex 7 is not defined",
+        "both SE2 and SE3 edges",
     );
     parse_error("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 0\n", 1, "zero length");
     parse_error(
@@ -62,6 +62,7 @@ fn malformed_lines_name_their_line_number() {
         "not an SE2 vertex",
     );
     parse_error("VERTEX_SE2 0 0 0 0\nFIX 3\n", 2, "FIX names vertex 3");
+    parse_error("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nFIX 3\n", 2, "FIX names vertex 3");
     parse_error("FIX\n", 1, "at least one");
 }
 

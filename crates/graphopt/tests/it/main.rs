@@ -3,6 +3,7 @@
 mod alloc;
 mod datasets;
 mod g2o_io;
+mod init;
 mod jacobians;
 mod lie;
 mod optimize;

@@ -105,6 +105,51 @@ fn gauss_newton_reaches_the_same_optimum() {
     assert!((a.final_chi2 - b.final_chi2).abs() < 1e-6 * a.final_chi2, "{a:?} vs {b:?}");
 }
 
+/// Dogleg reaches LM's optimum on 2D and 3D grids, from the odometry start and
+/// from GTSAM's initial radius of 1; on a start that far off, the small region
+/// costs iterations, not the optimum.
+#[test]
+fn dogleg_reaches_the_same_optimum() {
+    for seed in 0..3 {
+        for radius in [None, Some(1.0)] {
+            let params =
+                Params { algorithm: Algorithm::Dogleg, trust_radius: radius, ..Params::default() };
+            let mut lm = se2_grid(8, 8, 0.05, 0.02, seed);
+            let mut dl = se2_grid(8, 8, 0.05, 0.02, seed);
+            let a = optimize(&mut lm.graph, &Params::default()).unwrap();
+            let b = optimize(&mut dl.graph, &params).unwrap();
+            assert!((a.final_chi2 - b.final_chi2).abs() < 1e-6 * a.final_chi2, "{a:?} vs {b:?}");
+            let mut lm = se3_grid(6, 6, 0.05, 0.05, seed);
+            let mut dl = se3_grid(6, 6, 0.05, 0.05, seed);
+            let a = optimize(&mut lm.graph, &Params::default()).unwrap();
+            let b = optimize(&mut dl.graph, &params).unwrap();
+            assert!((a.final_chi2 - b.final_chi2).abs() < 1e-6 * a.final_chi2, "{a:?} vs {b:?}");
+        }
+    }
+}
+
+/// On the pose-lifting-sized problem started far off (perspective edges and a
+/// weak depth prior: an ill-conditioned, curved valley), dogleg rejects steps and
+/// shrinks its region, and makes steady progress, but its path (the gradient and
+/// the Gauss-Newton direction only) crawls along the valley where LM's damped
+/// steps turn with it: docs/graphopt.md has the numbers. LM stays the default.
+#[test]
+fn dogleg_shrinks_its_region_from_a_far_start() {
+    let (mut rejected, mut exact) = (0, 0);
+    for seed in 0..8 {
+        let mut s = graphopt::testing::point_tree(15, 0.5, seed);
+        let params =
+            Params { algorithm: Algorithm::Dogleg, max_iterations: 200, ..Params::default() };
+        let r = optimize(&mut s.graph, &params).unwrap();
+        assert!(r.final_chi2 < 1e-4 * r.initial_chi2, "seed {seed}: {r:?}");
+        rejected += r.rejected_steps;
+        exact += usize::from(r.final_chi2 < 1e-12);
+    }
+    // Measured: 155 rejected steps; 3 of 8 starts reach zero cost (LM: 3 of 8,
+    // not the same ones).
+    assert!(rejected > 0 && exact >= 3, "{rejected} rejected, {exact} exact");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
     #[test]
