@@ -67,7 +67,39 @@ impl CameraFile {
     }
 
     /// The checked camera; `path` names the file in the error.
+    ///
+    /// Beyond the camera crate's own checks (finite, positive), the focal lengths
+    /// must lie within [`FOCAL_RANGE`] times the image size along their axis (a
+    /// horizontal field of view between about 157° and 0.6°), and the principal
+    /// point inside the image: values outside are typos or another unit, and
+    /// lifting through them gives nonsense far from the error's cause.
     pub(crate) fn to_camera(&self, path: &Path) -> Result<Camera, Error> {
+        let (lo, hi) = FOCAL_RANGE;
+        for (name, f, size, axis) in
+            [("fx", self.fx, self.width, "width"), ("fy", self.fy, self.height, "height")]
+        {
+            let size = f64::from(size);
+            if f.is_finite() && f > 0.0 && size > 0.0 && !(lo * size..=hi * size).contains(&f) {
+                return Err(Error::input(
+                    path,
+                    format!(
+                        "camera: {name} = {f} px is not within {lo}-{hi} times the image {axis} ({size} px); focal lengths are in pixels"
+                    ),
+                ));
+            }
+        }
+        for (name, c, size, axis) in
+            [("cx", self.cx, self.width, "width"), ("cy", self.cy, self.height, "height")]
+        {
+            if c.is_finite() && size > 0 && !(0.0..=f64::from(size)).contains(&c) {
+                return Err(Error::input(
+                    path,
+                    format!(
+                        "camera: {name} = {c} px lies outside the image (0-{size} px, its {axis})"
+                    ),
+                ));
+            }
+        }
         let bad = |e: camera::Error| Error::input(path, format!("camera: {e}"));
         let k = Intrinsics::new(self.fx, self.fy, self.cx, self.cy, self.width, self.height)
             .map_err(bad)?;
@@ -81,6 +113,9 @@ impl CameraFile {
         Camera::new(k, d).map_err(bad)
     }
 }
+
+/// The accepted focal lengths, as multiples of the image size along their axis.
+pub(crate) const FOCAL_RANGE: (f64, f64) = (0.1, 100.0);
 
 /// Reads a camera file: JSON if its name ends in `.json`, RON otherwise.
 pub(crate) fn read(path: &Path) -> Result<Camera, Error> {
@@ -157,6 +192,18 @@ mod tests {
             ("(fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0, width: 0, height: 10)", "image size"),
             ("(fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0)", "width"),
             ("(fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0, width: 1, height: 1, zoom: 2.0)", "zoom"),
+            // Absurd but positive: a focal length in millimetres, a principal point
+            // in another image's pixels.
+            ("(fx: 35.0, fy: 35.0, cx: 960.0, cy: 540.0, width: 1920, height: 1080)", "fx = 35"),
+            (
+                "(fx: 1400.0, fy: 2e6, cx: 960.0, cy: 540.0, width: 1920, height: 1080)",
+                "fy = 2000000",
+            ),
+            (
+                "(fx: 1400.0, fy: 1400.0, cx: 2960.0, cy: 540.0, width: 1920, height: 1080)",
+                "cx = 2960",
+            ),
+            ("(fx: 1400.0, fy: 1400.0, cx: 960.0, cy: -5.0, width: 1920, height: 1080)", "cy = -5"),
         ] {
             let p = tmp("bad.ron", text);
             let e = read(&p).unwrap_err().to_string();

@@ -38,8 +38,12 @@ pub(crate) struct Summary {
 pub(crate) fn lift_demo() -> Result<Summary, Error> {
     let path = Path::new("fixtures/demo/keypoints.json");
     let value = serde_json::from_str(KEYPOINTS).map_err(|e| Error::input(path, e.to_string()))?;
-    let input =
-        input::from_value(path, &value, Some(input::Format::G2opose), None, &mut Vec::new())?;
+    let input = input::from_value(
+        path,
+        &value,
+        &input::ReadOptions { format: Some(input::Format::G2opose), ..Default::default() },
+        &mut Vec::new(),
+    )?;
     let camera = input.camera.ok_or_else(|| Error::input(path, "the demo has no camera"))?;
     let truth: Truth = serde_json::from_str(TRUTH)
         .map_err(|e| Error::input(Path::new("fixtures/demo/truth.json"), e.to_string()))?;

@@ -57,11 +57,25 @@ impl Format {
     }
 }
 
-/// Every layout by the name the own format uses.
-const LAYOUT_TAGS: [(&str, Layout); 8] = [
+/// How to read an input: everything the command line says about it.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ReadOptions {
+    /// The format; guessed from the content when `None`.
+    pub(crate) format: Option<Format>,
+    /// The image size (normalized MediaPipe coordinates need it).
+    pub(crate) image_size: Option<(u32, u32)>,
+    /// The keypoint layout, overriding the one the format implies.
+    pub(crate) layout: Option<Layout>,
+    /// A corrupt frame file in a directory is an error, not a gap.
+    pub(crate) strict: bool,
+}
+
+/// Every layout by the name the own format and `--layout` use.
+const LAYOUT_TAGS: [(&str, Layout); 9] = [
     ("g2opose15", Layout::Model15),
     ("coco17", Layout::Coco17),
     ("body25", Layout::OpenPoseBody25),
+    ("body25b", Layout::OpenPoseBody25B),
     ("coco18", Layout::OpenPoseCoco18),
     ("mediapipe33", Layout::MediaPipe33),
     ("halpe26", Layout::Halpe26),
@@ -71,6 +85,14 @@ const LAYOUT_TAGS: [(&str, Layout); 8] = [
 
 fn layout_from_tag(tag: &str) -> Option<Layout> {
     LAYOUT_TAGS.iter().find(|(n, _)| n.eq_ignore_ascii_case(tag)).map(|(_, l)| *l)
+}
+
+/// Parses `--layout NAME`.
+pub(crate) fn parse_layout(text: &str) -> Result<Layout, String> {
+    layout_from_tag(text).ok_or_else(|| {
+        let names: Vec<&str> = LAYOUT_TAGS.iter().map(|(n, _)| *n).collect();
+        format!("unknown layout {text:?}; expected one of {}", names.join(", "))
+    })
 }
 
 /// A read input.
@@ -139,13 +161,10 @@ fn guess(value: &Value) -> Option<Format> {
 }
 
 /// Reads `path` in `format`, or in the format guessed from its content.
-pub(crate) fn read(
-    path: &Path,
-    format: Option<Format>,
-    image_size: Option<(u32, u32)>,
-) -> Result<Input, Error> {
+pub(crate) fn read(path: &Path, o: &ReadOptions) -> Result<Input, Error> {
     let meta = std::fs::metadata(path).map_err(|e| Error::input(path, e.to_string()))?;
     let mut notes = Vec::new();
+    let format = o.format;
     let input = if meta.is_dir() {
         if format.is_some_and(|f| f != Format::Openpose) {
             return Err(Error::input(
@@ -156,9 +175,22 @@ pub(crate) fn read(
         if format.is_none() {
             notes.push("format: guessed openpose (a directory)".to_string());
         }
-        read_openpose_dir(path)?
+        read_openpose_dir(path, o)?
     } else {
-        from_value(path, &read_json(path)?, format, image_size, &mut notes)?
+        let text = read_capped(path, MAX_INPUT_BYTES)?;
+        if looks_like_csv(path, &text) {
+            if format.is_some_and(|f| f != Format::Mediapipe) {
+                return Err(Error::input(path, "is CSV; only --format mediapipe reads CSV"));
+            }
+            if format.is_none() {
+                notes.push("format: guessed mediapipe (CSV)".to_string());
+            }
+            forced_layout(path, read_mediapipe_csv(path, &text, o.image_size)?, o.layout)?
+        } else {
+            let value = serde_json::from_str(&text)
+                .map_err(|e| Error::input(path, format!("invalid JSON: {e}")))?;
+            from_value(path, &value, o, &mut notes)?
+        }
     };
     finish(path, notes, input)
 }
@@ -174,10 +206,7 @@ fn finish(path: &Path, mut notes: Vec<String>, mut input: Input) -> Result<Input
 }
 
 /// Reads a JSON document from standard input (at most [`MAX_INPUT_BYTES`]).
-pub(crate) fn read_stdin(
-    format: Option<Format>,
-    image_size: Option<(u32, u32)>,
-) -> Result<Input, Error> {
+pub(crate) fn read_stdin(o: &ReadOptions) -> Result<Input, Error> {
     use std::io::Read;
     let path = Path::new("<stdin>");
     let mut bytes = Vec::new();
@@ -191,7 +220,7 @@ pub(crate) fn read_stdin(
     let value = serde_json::from_slice(&bytes)
         .map_err(|e| Error::input(path, format!("invalid JSON: {e}")))?;
     let mut notes = Vec::new();
-    let input = from_value(path, &value, format, image_size, &mut notes)?;
+    let input = from_value(path, &value, o, &mut notes)?;
     finish(path, notes, input)
 }
 
@@ -199,11 +228,10 @@ pub(crate) fn read_stdin(
 pub(crate) fn from_value(
     path: &Path,
     value: &Value,
-    format: Option<Format>,
-    image_size: Option<(u32, u32)>,
+    o: &ReadOptions,
     notes: &mut Vec<String>,
 ) -> Result<Input, Error> {
-    let format = match format {
+    let format = match o.format {
         Some(f) => f,
         None => {
             let f = guess(value).ok_or_else(|| {
@@ -213,12 +241,38 @@ pub(crate) fn from_value(
             f
         }
     };
-    match format {
-        Format::Openpose => read_openpose_files(path, &[(path.to_path_buf(), value.clone())]),
-        Format::Coco => read_coco(path, value),
-        Format::Mediapipe => read_mediapipe(path, value, image_size),
+    let input = match format {
+        Format::Openpose => {
+            let single = ReadOptions { strict: true, ..*o };
+            read_openpose_files(path, vec![(path.to_path_buf(), Ok(value.clone()))], &single)
+        }
+        Format::Coco => read_coco(path, value, o.layout),
+        Format::Mediapipe => read_mediapipe(path, value, o.image_size),
         Format::H36m => read_h36m(path, value),
-        Format::G2opose => read_own(path, value),
+        Format::G2opose => read_own(path, value, o.layout),
+    }?;
+    forced_layout(path, input, o.layout)
+}
+
+/// Checks `--layout` against what was read: the formats with one fixed layout
+/// (MediaPipe, Human3.6M) refuse another; the others honoured it already.
+pub(crate) fn forced_layout(
+    path: &Path,
+    input: Input,
+    forced: Option<Layout>,
+) -> Result<Input, Error> {
+    match forced {
+        Some(l) if l != input.layout => Err(Error::input(
+            path,
+            format!(
+                "--layout {}: this {} file is {} ({} keypoints)",
+                l.name(),
+                input.format.name(),
+                input.layout.name(),
+                input.layout.keypoint_count()
+            ),
+        )),
+        _ => Ok(input),
     }
 }
 
@@ -297,9 +351,24 @@ fn keypoint(x: f64, y: f64, confidence: f64) -> Result<RawKeypoint, String> {
 fn layout_for_count(
     count: usize,
     allowed: &[Layout],
+    forced: Option<Layout>,
     path: &Path,
     what: &str,
 ) -> Result<Layout, Error> {
+    if let Some(l) = forced {
+        return if l.keypoint_count() == count {
+            Ok(l)
+        } else {
+            Err(Error::input(
+                path,
+                format!(
+                    "{what}: {count} keypoints, but --layout {} has {}",
+                    l.name(),
+                    l.keypoint_count()
+                ),
+            ))
+        };
+    }
     allowed.iter().find(|l| l.keypoint_count() == count).copied().ok_or_else(|| {
         let expected: Vec<String> =
             allowed.iter().map(|l| format!("{} ({})", l.keypoint_count(), l.name())).collect();
@@ -307,7 +376,7 @@ fn layout_for_count(
     })
 }
 
-fn read_openpose_dir(dir: &Path) -> Result<Input, Error> {
+fn read_openpose_dir(dir: &Path, o: &ReadOptions) -> Result<Input, Error> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::input(dir, e.to_string()))?;
     let mut files = Vec::new();
     for entry in entries {
@@ -325,57 +394,103 @@ fn read_openpose_dir(dir: &Path) -> Result<Input, Error> {
     }
     // OpenPose numbers its files with zero padding, so name order is frame order.
     files.sort();
-    let docs =
-        files.into_iter().map(|p| read_json(&p).map(|v| (p, v))).collect::<Result<Vec<_>, _>>()?;
-    read_openpose_files(dir, &docs)
+    let docs = files
+        .into_iter()
+        .map(|p| {
+            let v = read_json(&p);
+            (p, v)
+        })
+        .collect();
+    read_openpose_files(dir, docs, o)
 }
 
 /// OpenPose documents, one per frame: `{"people": [{"pose_keypoints_2d": [...]}]}`.
-fn read_openpose_files(path: &Path, docs: &[(PathBuf, Value)]) -> Result<Input, Error> {
+///
+/// A document that cannot be read or is not an OpenPose frame is a gap with a
+/// warning naming it, unless `o.strict` (always so for a single file).
+fn read_openpose_files(
+    path: &Path,
+    docs: Vec<(PathBuf, Result<Value, Error>)>,
+    o: &ReadOptions,
+) -> Result<Input, Error> {
     const ALLOWED: [Layout; 2] = [Layout::OpenPoseBody25, Layout::OpenPoseCoco18];
     let mut layout = None;
     let mut frames = Vec::with_capacity(docs.len());
     let mut names = Vec::with_capacity(docs.len());
     let mut crowded = 0;
+    let mut warnings = Vec::new();
+    let mut first_error = None;
     for (file, doc) in docs {
-        let people = doc
-            .get("people")
-            .and_then(Value::as_array)
-            .ok_or_else(|| Error::input(file, "no \"people\" list: not an OpenPose file"))?;
-        let mut best: Option<(f64, Vec<RawKeypoint>)> = None;
-        for (i, person) in people.iter().enumerate() {
-            let values =
-                person.get("pose_keypoints_2d").and_then(Value::as_array).ok_or_else(|| {
-                    Error::input(file, format!("person {i} has no \"pose_keypoints_2d\" list"))
-                })?;
-            if values.is_empty() {
-                continue;
+        let frame = doc.and_then(|doc| {
+            let people = doc
+                .get("people")
+                .and_then(Value::as_array)
+                .ok_or_else(|| Error::input(&file, "no \"people\" list: not an OpenPose file"))?;
+            let mut best: Option<(f64, Vec<RawKeypoint>)> = None;
+            for (i, person) in people.iter().enumerate() {
+                let what = format!("person {i}");
+                let values =
+                    person.get("pose_keypoints_2d").and_then(Value::as_array).ok_or_else(|| {
+                        Error::input(&file, format!("{what} has no \"pose_keypoints_2d\" list"))
+                    })?;
+                if values.is_empty() {
+                    continue;
+                }
+                let k = triples(values, &what).map_err(|e| Error::input(&file, e))?;
+                // BODY_25 and BODY_25B share a count: BODY_25 unless --layout says.
+                let l = layout_for_count(k.len(), &ALLOWED, o.layout, &file, &what)?;
+                if *layout.get_or_insert(l) != l {
+                    return Err(Error::input(
+                        &file,
+                        format!(
+                            "{} keypoints, but earlier frames have {}",
+                            k.len(),
+                            layout.map_or(0, Layout::keypoint_count)
+                        ),
+                    ));
+                }
+                let score: f64 = k.iter().map(|k| k.confidence).sum();
+                if best.as_ref().is_none_or(|(s, _)| score > *s) {
+                    best = Some((score, k));
+                }
             }
-            let k = triples(values, &format!("person {i}")).map_err(|e| Error::input(file, e))?;
-            let l = layout_for_count(k.len(), &ALLOWED, file, &format!("person {i}"))?;
-            if *layout.get_or_insert(l) != l {
-                return Err(Error::input(
-                    file,
-                    format!(
-                        "{} keypoints, but earlier frames have {}",
-                        k.len(),
-                        layout.map_or(0, Layout::keypoint_count)
-                    ),
-                ));
+            Ok((people.len() > 1, best.map(|(_, k)| k)))
+        });
+        match frame {
+            Ok((several, k)) => {
+                crowded += usize::from(several);
+                frames.push(k);
             }
-            let score: f64 = k.iter().map(|k| k.confidence).sum();
-            if best.as_ref().is_none_or(|(s, _)| score > *s) {
-                best = Some((score, k));
+            Err(e) if !o.strict => {
+                warnings
+                    .push(format!("warning: {e}; lifted as a gap (--strict makes it an error)"));
+                first_error.get_or_insert(e);
+                frames.push(None);
             }
+            Err(e) => return Err(e),
         }
-        if people.len() > 1 {
-            crowded += 1;
-        }
-        frames.push(best.map(|(_, k)| k));
         names.push(file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()));
     }
-    let layout = layout.ok_or_else(|| Error::input(path, "no person in any frame"))?;
+    // Every frame failed: that is no gap but the input's problem.
+    let layout = match (layout, first_error) {
+        (Some(l), _) => l,
+        (None, Some(e)) if frames.iter().all(Option::is_none) && warnings.len() == frames.len() => {
+            return Err(e);
+        }
+        (None, _) => return Err(Error::input(path, "no person in any frame")),
+    };
+    let misplaced = if layout == Layout::OpenPoseBody25 && o.layout.is_none() {
+        misplaced_mid_hip(&frames)
+    } else {
+        None
+    };
     let mut input = Raw { layout, frames }.into_input(path, Format::Openpose, names)?;
+    input.notes = warnings;
+    if let Some(m) = misplaced {
+        input.notes.push(format!(
+            "warning: this does not look like BODY_25: its MidHip lies {m:.1} hip widths from the midpoint of its hips (median over frames); if the model was BODY_25B (Pose2Sim), give --layout body25b"
+        ));
+    }
     if crowded > 0 {
         input.notes.push(format!(
             "{crowded} frame(s) show several people: took the one with the highest total confidence"
@@ -384,8 +499,33 @@ fn read_openpose_files(path: &Path, docs: &[(PathBuf, Value)]) -> Result<Input, 
     Ok(input)
 }
 
+/// For BODY_25 frames, the median distance of MidHip (8) from the midpoint of
+/// RHip (9) and LHip (12), in hip widths, when it is implausible (over 0.5):
+/// BODY_25B has an elbow and a wrist at those indices.
+fn misplaced_mid_hip(frames: &[Option<Vec<RawKeypoint>>]) -> Option<f64> {
+    let mut d: Vec<f64> = frames
+        .iter()
+        .flatten()
+        .filter_map(|k| {
+            let [m, r, l] = [k[8], k[9], k[12]];
+            if m.confidence <= 0.0 || r.confidence <= 0.0 || l.confidence <= 0.0 {
+                return None;
+            }
+            let width = (r.x - l.x).hypot(r.y - l.y);
+            let off = (m.x - 0.5 * (r.x + l.x)).hypot(m.y - 0.5 * (r.y + l.y));
+            (width > 1e-6).then(|| off / width)
+        })
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let median = d[d.len() / 2];
+    (median > 0.5).then_some(median)
+}
+
 /// COCO keypoint results: `[{"image_id", "keypoints": [51 numbers], "score", "track_id"?}]`.
-fn read_coco(path: &Path, value: &Value) -> Result<Input, Error> {
+fn read_coco(path: &Path, value: &Value, forced: Option<Layout>) -> Result<Input, Error> {
     const ALLOWED: [Layout; 2] = [Layout::Coco17, Layout::Halpe26];
     let items =
         value.as_array().ok_or_else(|| Error::input(path, "expected a JSON list of detections"))?;
@@ -418,7 +558,7 @@ fn read_coco(path: &Path, value: &Value) -> Result<Input, Error> {
             .and_then(Value::as_array)
             .ok_or_else(|| Error::input(path, format!("{what} has no \"keypoints\" list")))?;
         let keypoints = triples(values, &what).map_err(|e| Error::input(path, e))?;
-        let l = layout_for_count(keypoints.len(), &ALLOWED, path, &what)?;
+        let l = layout_for_count(keypoints.len(), &ALLOWED, forced, path, &what)?;
         if *layout.get_or_insert(l) != l {
             return Err(Error::input(
                 path,
@@ -483,7 +623,7 @@ fn read_coco(path: &Path, value: &Value) -> Result<Input, Error> {
 
 /// MediaPipe Pose landmarks.
 ///
-/// The document is a list of frames or `{"image_size": [w, h], "frames": [...]}`;
+/// The document is a list of frames or `{"image_size": [w, h], "fps"?: f, "frames": [...]}`;
 /// a frame is a list of 33 landmarks, or `{"landmarks": [...]}` (also
 /// `pose_landmarks`), or `null` / `[]` when nobody was seen. A landmark is
 /// `{"x", "y", "z"?, "visibility"?}` or `[x, y, z?, visibility?]`. Coordinates
@@ -564,13 +704,25 @@ fn read_mediapipe(
             .collect::<Result<Vec<_>, _>>()?;
         frames.push(Some(k));
     }
+    let mut input = mediapipe_input(path, frames, image_size.or(file_size), Vec::new())?;
+    input.fps = fps_of(path, value.get("fps"))?;
+    Ok(input)
+}
+
+/// MediaPipe frames read from JSON or CSV: normalized coordinates scaled to
+/// pixels, when every present one lies in `[-1, 2]`.
+fn mediapipe_input(
+    path: &Path,
+    mut frames: Vec<Option<Vec<RawKeypoint>>>,
+    size: Option<(u32, u32)>,
+    names: Vec<String>,
+) -> Result<Input, Error> {
     let normalized = frames
         .iter()
         .flatten()
         .flatten()
         .filter(|k| k.confidence > 0.0)
         .all(|k| (-1.0..=2.0).contains(&k.x) && (-1.0..=2.0).contains(&k.y));
-    let size = image_size.or(file_size);
     let mut notes = Vec::new();
     if normalized {
         let (w, h) = size.ok_or_else(|| {
@@ -585,13 +737,212 @@ fn read_mediapipe(
         }
         notes.push(format!("landmarks are normalized: scaled to {w}x{h} pixels"));
     }
-    let mut input = Raw { layout: Layout::MediaPipe33, frames }.into_input(
-        path,
-        Format::Mediapipe,
-        Vec::new(),
-    )?;
+    let mut input =
+        Raw { layout: Layout::MediaPipe33, frames }.into_input(path, Format::Mediapipe, names)?;
     input.image_size = size;
     input.notes = notes;
+    Ok(input)
+}
+
+/// Whether a file is CSV rather than JSON: by its extension, else by its first
+/// non-blank character (JSON starts with `{` or `[`).
+fn looks_like_csv(path: &Path, text: &str) -> bool {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        return true;
+    }
+    let first = text.trim_start_matches('\u{feff}').trim_start().chars().next();
+    !matches!(first, Some('{' | '[') | None) && text.lines().next().is_some_and(|l| l.contains(','))
+}
+
+/// MediaPipe Pose landmarks written to CSV, in the three layouts people use,
+/// told apart by the header (docs/cli.md):
+///
+/// - the Tasks API's wide rows: `frame_number,timestamp,landmark_0_x,landmark_0_y,
+///   landmark_0_z,landmark_0_visibility,landmark_0_presence,...`;
+/// - the legacy wide rows: `frame,L0_x,L0_y,L0_z,L0_visibility,...`;
+/// - the long layout: `frame,landmark,x,y,z,visibility`, one row per landmark.
+///
+/// An empty x or y is a landmark not seen, a row (or frame) with none is
+/// nobody, and frame numbers missing between the first and the last are gaps.
+fn read_mediapipe_csv(
+    path: &Path,
+    text: &str,
+    image_size: Option<(u32, u32)>,
+) -> Result<Input, Error> {
+    const N: usize = 33;
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.trim_start_matches('\u{feff}').as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| Error::input(path, format!("CSV header: {e}")))?
+        .iter()
+        .map(str::to_ascii_lowercase)
+        .collect();
+    let column = |names: &[String]| names.iter().find_map(|n| header.iter().position(|h| h == n));
+    let named = |n: &[&str]| column(&n.iter().map(|s| (*s).to_string()).collect::<Vec<_>>());
+    let frame_col = named(&["frame_number", "frame", "frame_index", "frame_id", "frame_idx"]);
+    let time_col = named(&["timestamp", "timestamp_ms", "time_ms"]);
+    // Per landmark: the x, y and visibility columns of a wide layout.
+    let wide: Vec<Option<[Option<usize>; 3]>> = (0..N)
+        .map(|j| {
+            let find = |axis: &str| {
+                column(&[
+                    format!("landmark_{j}_{axis}"),
+                    format!("l{j}_{axis}"),
+                    format!("{j}_{axis}"),
+                ])
+            };
+            match (find("x"), find("y")) {
+                (Some(x), Some(y)) => Some([Some(x), Some(y), find("visibility")]),
+                _ => None,
+            }
+        })
+        .collect();
+    let long =
+        (named(&["landmark", "landmark_id", "landmark_index"]), named(&["x"]), named(&["y"]));
+    enum Shape {
+        Wide(Vec<[Option<usize>; 3]>),
+        Long { landmark: usize, x: usize, y: usize, visibility: Option<usize> },
+    }
+    let shape = if wide.iter().all(Option::is_some) {
+        Shape::Wide(wide.into_iter().flatten().collect())
+    } else if let (Some(landmark), Some(x), Some(y)) = long {
+        Shape::Long { landmark, x, y, visibility: named(&["visibility"]) }
+    } else {
+        return Err(Error::input(
+            path,
+            "CSV header is not MediaPipe Pose: expected landmark_0_x ... landmark_32_y, L0_x ... L32_y, or frame,landmark,x,y columns",
+        ));
+    };
+    let field = |row: &csv::StringRecord, c: Option<usize>, line: u64, what: &str| match c
+        .and_then(|c| row.get(c))
+        .filter(|v| !v.is_empty())
+    {
+        None => Ok(None),
+        Some(v) => v
+            .parse::<f64>()
+            .map(Some)
+            .map_err(|_| Error::input(path, format!("line {line}: {what} {v:?} is not a number"))),
+    };
+    // Frame number -> landmarks (x, y, confidence), and the first timestamp.
+    let mut by_frame: std::collections::BTreeMap<i64, (Vec<Option<RawKeypoint>>, Option<f64>)> =
+        std::collections::BTreeMap::new();
+    let mut duplicates = 0usize;
+    for (k, row) in reader.records().enumerate() {
+        let row = row.map_err(|e| Error::input(path, format!("CSV: {e}")))?;
+        let line = row.position().map_or(k as u64 + 2, csv::Position::line);
+        if row.iter().all(str::is_empty) {
+            continue;
+        }
+        let frame = match field(&row, frame_col, line, "frame")? {
+            Some(f) if f.fract() == 0.0 && f.abs() < 1e15 => f as i64,
+            Some(f) => {
+                return Err(Error::input(
+                    path,
+                    format!("line {line}: frame {f} is not a whole number"),
+                ));
+            }
+            None if frame_col.is_none() => k as i64,
+            None => return Err(Error::input(path, format!("line {line}: no frame number"))),
+        };
+        let time = field(&row, time_col, line, "timestamp")?;
+        let point = |x: Option<f64>, y: Option<f64>, v: Option<f64>, j: usize| match (x, y) {
+            (Some(x), Some(y)) => keypoint(x, y, v.unwrap_or(1.0))
+                .map(Some)
+                .map_err(|e| Error::input(path, format!("line {line}: landmark {j} {e}"))),
+            _ => Ok(None),
+        };
+        match &shape {
+            Shape::Wide(cols) => {
+                let mut marks = Vec::with_capacity(N);
+                for (j, [x, y, v]) in cols.iter().enumerate() {
+                    let x = field(&row, *x, line, "x")?;
+                    let y = field(&row, *y, line, "y")?;
+                    let v = field(&row, *v, line, "visibility")?;
+                    marks.push(point(x, y, v, j)?);
+                }
+                if by_frame.contains_key(&frame) {
+                    duplicates += 1;
+                    continue;
+                }
+                by_frame.insert(frame, (marks, time));
+            }
+            Shape::Long { landmark, x, y, visibility } => {
+                let j = field(&row, Some(*landmark), line, "landmark")?
+                    .filter(|j| j.fract() == 0.0 && (0.0..N as f64).contains(j))
+                    .ok_or_else(|| {
+                        Error::input(path, format!("line {line}: landmark must be 0-32"))
+                    })? as usize;
+                let p = point(
+                    field(&row, Some(*x), line, "x")?,
+                    field(&row, Some(*y), line, "y")?,
+                    field(&row, *visibility, line, "visibility")?,
+                    j,
+                )?;
+                let entry = by_frame.entry(frame).or_insert_with(|| (vec![None; N], time));
+                if entry.0[j].is_some() {
+                    duplicates += 1;
+                }
+                entry.0[j] = entry.0[j].or(p);
+            }
+        }
+    }
+    let (Some(&first), Some(&last)) = (by_frame.keys().next(), by_frame.keys().next_back()) else {
+        return Err(Error::input(path, "no rows"));
+    };
+    if (last - first) as u128 >= MAX_FRAMES as u128 {
+        return Err(Error::input(path, format!("frames {first} to {last}: over {MAX_FRAMES}")));
+    }
+    let mut frames = Vec::with_capacity((last - first + 1) as usize);
+    let mut names = Vec::with_capacity(frames.capacity());
+    let mut times = Vec::new();
+    for n in first..=last {
+        names.push(n.to_string());
+        match by_frame.get(&n) {
+            Some((marks, t)) if marks.iter().any(Option::is_some) => {
+                let zero = RawKeypoint { x: 0.0, y: 0.0, confidence: 0.0 };
+                frames.push(Some(marks.iter().map(|m| m.unwrap_or(zero)).collect()));
+                if let Some(t) = t {
+                    times.push((n, *t));
+                }
+            }
+            _ => frames.push(None),
+        }
+    }
+    let mut input = mediapipe_input(path, frames, image_size, names)?;
+    // Timestamps (the Tasks API writes milliseconds) give the frame rate.
+    let mut steps: Vec<f64> = times
+        .windows(2)
+        .filter(|w| w[1].1 > w[0].1)
+        .map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0) as f64)
+        .collect();
+    if !steps.is_empty() {
+        steps.sort_by(f64::total_cmp);
+        let step = steps[steps.len() / 2];
+        let (fps, unit) =
+            if step >= 1.0 { (1000.0 / step, "milliseconds") } else { (1.0 / step, "seconds") };
+        if fps.is_finite() && fps > 0.0 {
+            input.fps = Some(fps);
+            input
+                .notes
+                .push(format!("{fps:.2} frames per second from the timestamps (read as {unit})"));
+        }
+    }
+    let nobody = input.frames.iter().filter(|f| f.detected() == 0).count();
+    input.notes.insert(
+        0,
+        format!(
+            "MediaPipe CSV: {} frames ({first} to {last}), {nobody} without a person",
+            input.frames.len()
+        ),
+    );
+    if duplicates > 0 {
+        input.notes.push(format!(
+            "{duplicates} repeated row(s) ignored (the first of each frame and landmark is kept)"
+        ));
+    }
     Ok(input)
 }
 
@@ -680,7 +1031,7 @@ fn read_h36m(path: &Path, value: &Value) -> Result<Input, Error> {
 ///
 /// `layout` is one of `g2opose15 coco17 body25 coco18 mediapipe33 halpe26 h36m17
 /// sh16`; `image_size`, `fps` and `camera` are optional; a `null` frame saw nobody.
-fn read_own(path: &Path, value: &Value) -> Result<Input, Error> {
+fn read_own(path: &Path, value: &Value, forced: Option<Layout>) -> Result<Input, Error> {
     if value.get("format").and_then(Value::as_str) != Some(OWN_FORMAT) {
         return Err(Error::input(path, format!("\"format\" must be \"{OWN_FORMAT}\"")));
     }
@@ -688,10 +1039,23 @@ fn read_own(path: &Path, value: &Value) -> Result<Input, Error> {
         .get("layout")
         .and_then(Value::as_str)
         .ok_or_else(|| Error::input(path, "no \"layout\""))?;
-    let layout = layout_from_tag(tag).ok_or_else(|| {
-        let names: Vec<&str> = LAYOUT_TAGS.iter().map(|(n, _)| *n).collect();
-        Error::input(path, format!("unknown layout {tag:?}; expected one of {}", names.join(", ")))
-    })?;
+    let layout = parse_layout(tag).map_err(|e| Error::input(path, e))?;
+    let layout = match forced {
+        Some(l) if l.keypoint_count() != layout.keypoint_count() => {
+            return Err(Error::input(
+                path,
+                format!(
+                    "--layout {} has {} keypoints, the file's {} has {}",
+                    l.name(),
+                    l.keypoint_count(),
+                    layout.name(),
+                    layout.keypoint_count()
+                ),
+            ));
+        }
+        Some(l) => l,
+        None => layout,
+    };
     let list = value
         .get("frames")
         .and_then(Value::as_array)
@@ -773,9 +1137,14 @@ mod tests {
         // Every reader, whatever the document.
         for f in [Format::Openpose, Format::Coco, Format::Mediapipe, Format::H36m, Format::G2opose]
         {
-            let _ = from_value(path, &value, Some(f), Some((640, 480)), &mut notes);
+            let o = ReadOptions {
+                format: Some(f),
+                image_size: Some((640, 480)),
+                ..ReadOptions::default()
+            };
+            let _ = from_value(path, &value, &o, &mut notes);
         }
-        from_value(path, &value, None, None, &mut notes)
+        from_value(path, &value, &ReadOptions::default(), &mut notes)
     }
 
     #[test]

@@ -65,6 +65,15 @@ struct LiftArgs {
     /// The input format; guessed from the content when absent.
     #[arg(long, short, value_enum)]
     format: Option<Format>,
+    /// The keypoint layout, overriding the format's own: g2opose15, coco17, body25,
+    /// body25b (OpenPose BODY_25B, Pose2Sim's), coco18, mediapipe33, halpe26,
+    /// h36m17, sh16.
+    #[arg(long, value_parser = input::parse_layout)]
+    layout: Option<skeleton::Layout>,
+    /// Make a corrupt frame file in an OpenPose directory an error; by default it
+    /// becomes a gap with a warning naming it.
+    #[arg(long)]
+    strict: bool,
     /// The camera (RON, or JSON by extension): fx, fy, cx, cy, width, height, distortion.
     #[arg(long, short)]
     camera: Option<PathBuf>,
@@ -89,6 +98,10 @@ struct LiftArgs {
     /// placed about `supposed_depth_m` (5 m) from the camera.
     #[arg(long)]
     height: Option<f64>,
+    /// Frames per second of the input, overriding what the file says (the
+    /// whole-clip smoothing works in seconds; without either, 30 is assumed).
+    #[arg(long)]
+    fps: Option<f64>,
     /// Print nothing but errors.
     #[arg(long, short)]
     quiet: bool,
@@ -205,13 +218,30 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         (None, Some(StdoutKind::Bvh)) => output::Kind::Bvh,
         (None, _) => output::Kind::Json,
     };
-    let input = if a.input.as_os_str() == "-" {
-        input::read_stdin(a.format, a.image_size)?
+    let read = input::ReadOptions {
+        format: a.format,
+        image_size: a.image_size,
+        layout: a.layout,
+        strict: a.strict,
+    };
+    if let Some(f) = a.fps
+        && !(f.is_finite() && f > 0.0 && f <= 10_000.0)
+    {
+        return Err(Error::Usage(format!("--fps {f}: expected frames per second, above 0")));
+    }
+    let mut input = if a.input.as_os_str() == "-" {
+        input::read_stdin(&read)?
     } else {
-        input::read(&a.input, a.format, a.image_size)?
+        if let Some(out) = &a.output {
+            output::refuse_overwriting_input(out, &a.input)?;
+        }
+        input::read(&a.input, &read)?
     };
     for n in &input.notes {
         note(a.quiet, n);
+    }
+    if a.fps.is_some() {
+        input.fps = a.fps;
     }
     let camera = match (&a.camera, &input.camera, a.image_size.or(input.image_size)) {
         (Some(path), _, _) => camera_file::read(path)?,
@@ -266,6 +296,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
 
 fn run_render(a: &RenderArgs) -> Result<(), Error> {
     render::Picture::of(&a.output)?; // before the work
+    output::refuse_overwriting_input(&a.output, &a.input)?;
     let (lifted, camera) = lift::Lifted::read(&a.input)?;
     let frames: Vec<&lift::LiftedFrame> = match (a.frame, a.every) {
         (_, Some(0)) => return Err(Error::Usage("--every must be at least 1".into())),

@@ -53,6 +53,36 @@ pub(crate) fn render(lifted: &Lifted, kind: Kind) -> Result<String, Error> {
     }
 }
 
+/// Refuses an output path that is the input file, or lies inside the input
+/// directory (an OpenPose folder), before anything is read or written: the
+/// user's detections are never overwritten. Paths are compared after resolving
+/// links and `..`; an output that does not exist yet is resolved by its folder.
+pub(crate) fn refuse_overwriting_input(output: &Path, input: &Path) -> Result<(), Error> {
+    let Ok(input) = std::fs::canonicalize(input) else { return Ok(()) };
+    let resolved = std::fs::canonicalize(output).ok().or_else(|| {
+        let dir = match output.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(std::fs::canonicalize(dir).ok()?.join(output.file_name()?))
+    });
+    let Some(out) = resolved else { return Ok(()) };
+    if out == input {
+        return Err(Error::Usage(format!(
+            "{}: the output is the input file; give another --output (the input is untouched)",
+            output.display()
+        )));
+    }
+    if input.is_dir() && out.starts_with(&input) {
+        return Err(Error::Usage(format!(
+            "{}: the output lies inside the input directory {}; write it elsewhere (the input is untouched)",
+            output.display(),
+            input.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file in the same
 /// directory, flushed and renamed over `path`. On failure nothing is left
 /// behind and an existing `path` is untouched.

@@ -527,6 +527,20 @@ fn render_draws_svg_png_and_every_kth_frame() {
 
 /// One bad input: the exit code, a one-line message naming `needle`, and no
 /// output written (an existing output is left as it was).
+/// `lift -i INPUT -c CAMERA -o OUTPUT` plus `extra`, as arguments.
+fn lift_args(input: &Path, camera: &Path, output: &Path, extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> = ["lift", "-i"].map(String::from).to_vec();
+    args.push(input.display().to_string());
+    args.extend(["-c".to_string(), camera.display().to_string(), "-o".to_string()]);
+    args.push(output.display().to_string());
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 fn rejects(args: &[&str], output: &Path, needle: &str, code: i32) {
     std::fs::write(output, "previous result").unwrap();
     let o = run(args);
@@ -769,4 +783,265 @@ fn mode_paper_switches_off_the_rules_beyond_the_paper() {
     let o =
         run(&["lift", "--input", input.to_str().unwrap(), "--mode", "paper", "--params", "x.ron"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// An OpenPose directory as Pose2Sim writes it: BODY_25B, one file per frame.
+/// With `--layout body25b` every model joint comes from its BODY_25B keypoint;
+/// read as BODY_25 it draws a warning that names the fix, which a real BODY_25
+/// directory does not.
+#[test]
+fn body25b_is_read_with_layout_and_suspected_without() {
+    let dir = scratch("body25b");
+    let frames = poses(40);
+    let write_dir = |name: &str, layout: Layout| {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        for (i, p) in frames.iter().enumerate() {
+            let people =
+                json!([{"person_id": [-1], "pose_keypoints_2d": flat(&keypoints(layout, p))}]);
+            write(
+                &d.join(format!("walk_{i:012}_keypoints.json")),
+                &json!({"version": 1.3, "people": people}),
+            );
+        }
+        d
+    };
+    let b25 = write_dir("b25", Layout::OpenPoseBody25);
+    let b25b = write_dir("b25b", Layout::OpenPoseBody25B);
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let lift = |input: &Path, extra: &[&str], out: &Path| {
+        run(&strs(&lift_args(input, &camera, out, extra)))
+    };
+    let reference = dir.join("b25.json");
+    let o = lift(&b25, &[], &reference);
+    assert!(o.status.success() && !stderr(&o).contains("BODY_25B"), "{}", stderr(&o));
+    let forced = dir.join("b25b.json");
+    let o = lift(&b25b, &["--layout", "body25b"], &forced);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = read_json(&forced);
+    check_lifted(&b, 40);
+    assert_eq!(b["input"]["layout"], "OpenPose BODY_25B");
+    // Every model joint comes from its BODY_25B keypoint (Neck from Neck, not
+    // the shoulders); the Waist, which BODY_25B lacks, is the hips' midpoint.
+    for f in [0, 10, 39] {
+        let px = |j: Joint| -> [f64; 2] {
+            let k = &b["frames"][f]["keypoints_px"][j.index()];
+            [k[0].as_f64().unwrap(), k[1].as_f64().unwrap()]
+        };
+        for j in Joint::ALL.into_iter().filter(|&j| j != Joint::Waist) {
+            let want = frames[f].get(j).unwrap().pixel();
+            let got = px(j);
+            assert!((got[0] - want.x).abs() < 1e-9 && (got[1] - want.y).abs() < 1e-9, "{j:?}");
+        }
+        let (l, r, w) = (px(Joint::LeftHip), px(Joint::RightHip), px(Joint::Waist));
+        assert!(
+            (w[0] - 0.5 * (l[0] + r[0])).abs() < 1e-9 && (w[1] - 0.5 * (l[1] + r[1])).abs() < 1e-9
+        );
+    }
+    // Without --layout the 75 numbers are read as BODY_25, and the misplaced
+    // MidHip gets a warning that names the fix.
+    let o = lift(&b25b, &[], &dir.join("guessed.json"));
+    assert!(stderr(&o).contains("--layout body25b"), "{}", stderr(&o));
+    // A layout of the wrong size is refused, naming both counts.
+    let o = lift(&b25, &["--layout", "coco17"], &dir.join("bad.json"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("25 keypoints") && stderr(&o).contains("17"), "{}", stderr(&o));
+    let o = lift(&b25, &["--layout", "body26"], &dir.join("bad.json"));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// Nothing the user has is lost: an output naming the input, or inside the
+/// input directory, is refused before anything is read; a truncated frame file
+/// becomes a gap with a warning naming it (an error under `--strict`); a camera
+/// file with absurd intrinsics is refused naming the file and the field.
+#[test]
+fn outputs_never_overwrite_inputs_and_one_corrupt_frame_is_a_gap() {
+    let dir = scratch("nothing-lost");
+    let input = dir.join("openpose");
+    std::fs::create_dir_all(&input).unwrap();
+    for (i, p) in poses(30).iter().enumerate() {
+        let people = json!([{"pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, p))}]);
+        write(&input.join(format!("c_{i:012}_keypoints.json")), &json!({"people": people}));
+    }
+    // Frame 12 truncated mid-write, frame 20 not an OpenPose document.
+    let truncated = input.join("c_000000000012_keypoints.json");
+    let text = std::fs::read_to_string(&truncated).unwrap();
+    std::fs::write(&truncated, &text[..text.len() / 2]).unwrap();
+    std::fs::write(input.join("c_000000000020_keypoints.json"), "{\"version\": 1.3}").unwrap();
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let c = camera.to_str().unwrap();
+    let i = input.to_str().unwrap();
+
+    let out = dir.join("poses.json");
+    let o = run(&["lift", "-i", i, "-c", c, "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("c_000000000012_keypoints.json") && err.contains("gap"), "{err}");
+    assert!(err.contains("c_000000000020_keypoints.json"), "{err}");
+    let v = read_json(&out);
+    check_lifted(&v, 30);
+    assert_eq!(v["frames"][12]["gap"], true);
+    assert_eq!(v["frames"][20]["gap"], true);
+    assert_eq!(v["frames"][13]["gap"], false);
+
+    let strict = dir.join("strict.json");
+    let args = lift_args(&input, &camera, &strict, &["--strict"]);
+    rejects(&strs(&args), &strict, "c_000000000012_keypoints.json", 1);
+
+    // The output inside the input directory, or the input file itself.
+    let inside = input.join("poses.json");
+    let o = run(&["lift", "-i", i, "-c", c, "-o", inside.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("inside the input directory") && !inside.exists());
+    let one = input.join("c_000000000003_keypoints.json");
+    let before = std::fs::read(&one).unwrap();
+    let via_dots = format!("{}/../openpose/c_000000000003_keypoints.json", input.display());
+    for target in [one.to_str().unwrap(), via_dots.as_str()] {
+        let o = run(&["lift", "-i", one.to_str().unwrap(), "-c", c, "-o", target]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("the output is the input file"), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(&one).unwrap(), before, "the input was touched");
+    let o = run(&["render", "-i", out.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0), "{}", stderr(&o));
+
+    // Absurd intrinsics: the camera file and the field, not a lifting error.
+    let bad = dir.join("mm.ron");
+    std::fs::write(&bad, "(fx: 35.0, fy: 35.0, cx: 512.0, cy: 515.0, width: 1000, height: 1000)")
+        .unwrap();
+    let target = dir.join("never.json");
+    let args = lift_args(&input, &bad, &target, &[]);
+    rejects(&strs(&args), &target, "mm.ron: camera: fx = 35", 1);
+}
+
+/// MediaPipe Pose saved to CSV in its three common layouts, the way scripts
+/// write them: CRLF line ends, normalized coordinates (one overshooting 1),
+/// empty fields where a landmark or the person was not seen, a frame with no row
+/// at all. All three lift to the same poses as the same landmarks in JSON.
+#[test]
+fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
+    let dir = scratch("mediapipe-csv");
+    let n = 30;
+    let frames = poses(n);
+    // Normalized landmarks; frame 5 has nobody, frame 9 has no row at all in
+    // the CSVs (and null in the JSON).
+    let marks: Vec<Option<Vec<[f64; 3]>>> = frames
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            (i != 5 && i != 9).then(|| {
+                keypoints(Layout::MediaPipe33, p)
+                    .iter()
+                    .map(|k| [k[0] / 1000.0, k[1] / 1000.0, k[2]])
+                    .collect()
+            })
+        })
+        .collect();
+    let json_frames: Vec<Value> = marks
+        .iter()
+        .map(|m| match m {
+            None => Value::Null,
+            Some(m) => json!(
+                m.iter()
+                    .map(|k| if k[2] > 0.0 {
+                        json!({"x": k[0], "y": k[1], "visibility": k[2]})
+                    } else {
+                        json!({"x": 0.0, "y": 0.0, "visibility": 0.0})
+                    })
+                    .collect::<Vec<_>>()
+            ),
+        })
+        .collect();
+    let json_in = dir.join("landmarks.json");
+    write(&json_in, &json!({"image_size": [1000, 1000], "fps": 25, "frames": json_frames}));
+    let cell = |k: &[f64; 3], v: usize| -> String {
+        if k[2] > 0.0 {
+            let val = [k[0], k[1], 0.01, k[2], 0.99][v];
+            format!("{val:?}")
+        } else {
+            String::new()
+        }
+    };
+    // Tasks API: frame_number,timestamp,landmark_J_{x,y,z,visibility,presence}.
+    let mut tasks = String::from("frame_number,timestamp");
+    for j in 0..33 {
+        for a in ["x", "y", "z", "visibility", "presence"] {
+            tasks += &format!(",landmark_{j}_{a}");
+        }
+    }
+    // Legacy: frame,Lj_{x,y,z,visibility}.
+    let mut legacy = String::from("frame");
+    for j in 0..33 {
+        for a in ["x", "y", "z", "visibility"] {
+            legacy += &format!(",L{j}_{a}");
+        }
+    }
+    let mut long = String::from("frame,landmark,x,y,z,visibility");
+    for (i, m) in marks.iter().enumerate() {
+        if i == 9 {
+            continue;
+        }
+        let empty = vec![[0.0; 3]; 33];
+        let m = m.as_ref().unwrap_or(&empty);
+        tasks += &format!("\r\n{i},{}", i * 40);
+        legacy += &format!("\r\n{i}");
+        for (j, k) in m.iter().enumerate() {
+            tasks += &(0..5).map(|v| format!(",{}", cell(k, v))).collect::<String>();
+            legacy += &(0..4).map(|v| format!(",{}", cell(k, [0, 1, 2, 3][v]))).collect::<String>();
+            if k[2] > 0.0 {
+                long += &format!(
+                    "\r\n{i},{j},{},{},{},{}",
+                    cell(k, 0),
+                    cell(k, 1),
+                    cell(k, 2),
+                    cell(k, 3)
+                );
+            }
+        }
+    }
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let lift = |input: &Path, out: &Path| {
+        let fps: &[&str] = if input.ends_with("tasks.csv") { &[] } else { &["--fps", "25"] };
+        let args = lift_args(input, &camera, out, &[&["--image-size", "1000x1000"], fps].concat());
+        run(&strs(&args))
+    };
+    let reference = dir.join("json.json");
+    let o = lift(&json_in, &reference);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference = read_json(&reference);
+    // Only the Tasks layout has timestamps (40 ms: 25 frames per second); the
+    // others are lifted with --fps 25, to compare like with like.
+    for (name, text) in [("tasks.csv", &tasks), ("legacy.csv", &legacy), ("long.txt", &long)] {
+        let input = dir.join(name);
+        std::fs::write(&input, text).unwrap();
+        let out = dir.join(format!("{name}.json"));
+        let o = lift(&input, &out);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains("guessed mediapipe (CSV)"), "{name}: {}", stderr(&o));
+        let v = read_json(&out);
+        check_lifted(&v, n);
+        assert_eq!(v["frames"][5]["gap"], true, "{name}");
+        assert_eq!(v["frames"][9]["gap"], true, "{name}");
+        for f in (0..n).filter(|f| *f != 5 && *f != 9) {
+            let (a, b) = (joints_of(&reference, f), joints_of(&v, f));
+            let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+            // Equal input up to the last bit of a decimal round trip; the
+            // iterative solves carry that to a few nanometres.
+            assert!(worst < 1e-6, "{name} frame {f}: {worst} m from the JSON's");
+        }
+        if name == "tasks.csv" {
+            assert!((v["fps"].as_f64().unwrap() - 25.0).abs() < 1e-9, "{}", v["fps"]);
+        }
+    }
+    // Not MediaPipe, and a bad number: one line naming the file and the line.
+    let bad = dir.join("bad.csv");
+    let out = dir.join("bad.json");
+    let args = lift_args(&bad, &camera, &out, &[]);
+    std::fs::write(&bad, "a,b,c\r\n1,2,3\r\n").unwrap();
+    rejects(&strs(&args), &out, "not MediaPipe Pose", 1);
+    std::fs::write(&bad, "frame,landmark,x,y\n0,0,0.5,0.5\n0,1,abc,0.5\n").unwrap();
+    rejects(&strs(&args), &out, "line 3: x \"abc\"", 1);
 }

@@ -41,6 +41,10 @@ pub enum Layout {
     Coco17,
     /// OpenPose BODY_25.
     OpenPoseBody25,
+    /// OpenPose BODY_25B (the model Pose2Sim uses): COCO-17's order, then neck,
+    /// head top and the feet; 25 keypoints like BODY_25, in another order, with
+    /// no MidHip.
+    OpenPoseBody25B,
     /// OpenPose COCO-18 (COCO-17 plus a neck, in OpenPose's order).
     OpenPoseCoco18,
     /// MediaPipe Pose, 33 landmarks.
@@ -68,9 +72,10 @@ pub enum Source {
 
 impl Layout {
     /// Every layout.
-    pub const ALL: [Layout; 8] = [
+    pub const ALL: [Layout; 9] = [
         Layout::Coco17,
         Layout::OpenPoseBody25,
+        Layout::OpenPoseBody25B,
         Layout::OpenPoseCoco18,
         Layout::MediaPipe33,
         Layout::Halpe26,
@@ -84,6 +89,7 @@ impl Layout {
         match self {
             Layout::Coco17 => "COCO-17",
             Layout::OpenPoseBody25 => "OpenPose BODY_25",
+            Layout::OpenPoseBody25B => "OpenPose BODY_25B",
             Layout::OpenPoseCoco18 => "OpenPose COCO-18",
             Layout::MediaPipe33 => "MediaPipe Pose 33",
             Layout::Halpe26 => "Halpe-26",
@@ -98,6 +104,7 @@ impl Layout {
         match self {
             Layout::Coco17 => &COCO17,
             Layout::OpenPoseBody25 => &BODY25,
+            Layout::OpenPoseBody25B => &BODY25B,
             Layout::OpenPoseCoco18 => &COCO18,
             Layout::MediaPipe33 => &MEDIAPIPE33,
             Layout::Halpe26 => &HALPE26,
@@ -199,6 +206,19 @@ impl Layout {
                 &[K(26)],
                 &[K(28)],
             ],
+            // COCO-17's first 17, then 17 neck, 18 head top, 19-24 feet; no hip
+            // centre, so the Waist is the midpoint of the hips.
+            Layout::OpenPoseBody25B => {
+                let coco = Layout::Coco17.sources(joint, head);
+                return match joint {
+                    Joint::Neck => &[K(17), M(5, 6)],
+                    Joint::Head => match head {
+                        HeadPoint::Face => &[K(0), M(1, 2), M(3, 4), K(18)],
+                        HeadPoint::Top => &[K(18), K(0), M(1, 2), M(3, 4)],
+                    },
+                    _ => coco,
+                };
+            }
             // COCO-17's first 17, then 17 head top, 18 neck, 19 hip, 20-25 feet:
             // COCO-17's table with its own Waist, Neck and Head.
             Layout::Halpe26 => {
@@ -396,6 +416,34 @@ const BODY25: [&str; 25] = [
     "LEye",
     "REar",
     "LEar",
+    "LBigToe",
+    "LSmallToe",
+    "LHeel",
+    "RBigToe",
+    "RSmallToe",
+    "RHeel",
+];
+
+const BODY25B: [&str; 25] = [
+    "Nose",
+    "LEye",
+    "REye",
+    "LEar",
+    "REar",
+    "LShoulder",
+    "RShoulder",
+    "LElbow",
+    "RElbow",
+    "LWrist",
+    "RWrist",
+    "LHip",
+    "RHip",
+    "LKnee",
+    "RKnee",
+    "LAnkle",
+    "RAnkle",
+    "Neck",
+    "HeadTop",
     "LBigToe",
     "LSmallToe",
     "LHeel",

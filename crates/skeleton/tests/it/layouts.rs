@@ -84,6 +84,24 @@ fn expected(layout: Layout, head: HeadPoint) -> [Src; 15] {
             K(26),
             K(28),
         ],
+        // Pose2Sim's BODY_25B: 0-16 COCO-17, 17 Neck, 18 HeadTop, 19-24 feet.
+        Layout::OpenPoseBody25B => [
+            Mid(11, 12),
+            K(17),
+            if head == HeadPoint::Face { K(0) } else { K(18) },
+            K(5),
+            K(7),
+            K(9),
+            K(6),
+            K(8),
+            K(10),
+            K(11),
+            K(13),
+            K(15),
+            K(12),
+            K(14),
+            K(16),
+        ],
         Layout::Halpe26 => [
             K(19),
             K(18),
@@ -272,7 +290,7 @@ fn bad_frames_are_errors() {
 #[test]
 fn layouts_are_found_by_keypoint_count() {
     let found = |n| Layout::with_count(n).collect::<Vec<_>>();
-    assert_eq!(found(25), [Layout::OpenPoseBody25]);
+    assert_eq!(found(25), [Layout::OpenPoseBody25, Layout::OpenPoseBody25B]);
     assert_eq!(found(18), [Layout::OpenPoseCoco18]);
     assert_eq!(found(17), [Layout::Coco17, Layout::H36m17]);
     assert_eq!(found(33), [Layout::MediaPipe33]);
