@@ -217,11 +217,62 @@ pub(crate) fn read_stdin(o: &ReadOptions) -> Result<Input, Error> {
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(Error::input(path, format!("over the {MAX_INPUT_BYTES}-byte limit")));
     }
-    let value = serde_json::from_slice(&bytes)
-        .map_err(|e| Error::input(path, format!("invalid JSON: {e}")))?;
     let mut notes = Vec::new();
-    let input = from_value(path, &value, o, &mut notes)?;
+    let input = match serde_json::from_slice(&bytes) {
+        Ok(value) => from_value(path, &value, o, &mut notes)?,
+        // Not one document: JSON Lines, one frame per line.
+        Err(e) => {
+            let text =
+                String::from_utf8(bytes).map_err(|_| Error::input(path, "not UTF-8 text"))?;
+            if text.lines().filter(|l| !l.trim().is_empty()).count() < 2 {
+                return Err(Error::input(path, format!("invalid JSON: {e}")));
+            }
+            notes.push("format: JSON Lines, one frame per line".to_string());
+            read_json_lines(path, &text, o)?
+        }
+    };
     finish(path, notes, input)
+}
+
+/// JSON Lines read whole (for outputs other than a stream): each line one frame
+/// in any per-frame shape [`crate::stream::parse_frame`] accepts.
+fn read_json_lines(path: &Path, text: &str, o: &ReadOptions) -> Result<Input, Error> {
+    let mut layout = None;
+    let mut frames = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let what = format!("line {}", n + 1);
+        let v: Value = serde_json::from_str(line)
+            .map_err(|e| Error::input(path, format!("{what}: invalid JSON: {e}")))?;
+        let frame = crate::stream::parse_frame(path, &what, &v, o.layout)?;
+        if let Some((l, _)) = &frame
+            && *layout.get_or_insert(*l) != *l
+        {
+            return Err(Error::input(
+                path,
+                format!("{what}: {} keypoints, unlike the lines before it", l.name()),
+            ));
+        }
+        frames.push(frame.map(|(_, k)| k));
+        if frames.len() > MAX_FRAMES {
+            return Err(Error::input(path, format!("more than {MAX_FRAMES} frames")));
+        }
+    }
+    let layout = layout.ok_or_else(|| Error::input(path, "no person on any line"))?;
+    if layout == Layout::MediaPipe33 {
+        return mediapipe_input(path, frames, o.image_size, Vec::new());
+    }
+    let format = if layout == Layout::OpenPoseBody25
+        || layout == Layout::OpenPoseCoco18
+        || layout == Layout::OpenPoseBody25B
+    {
+        Format::Openpose
+    } else {
+        Format::Coco
+    };
+    Raw { layout, frames }.into_input(path, format, Vec::new())
 }
 
 /// Reads a parsed document in `format`, or the guessed one (noted).
@@ -315,7 +366,7 @@ fn number(v: &Value) -> Option<f64> {
 }
 
 /// Keypoints from a flat `[x, y, c, x, y, c, ...]` list.
-fn triples(values: &[Value], what: &str) -> Result<Vec<RawKeypoint>, String> {
+pub(crate) fn triples(values: &[Value], what: &str) -> Result<Vec<RawKeypoint>, String> {
     if !values.len().is_multiple_of(3) {
         return Err(format!(
             "{what}: {} numbers is not a whole number of (x, y, confidence) triples",
@@ -348,7 +399,7 @@ fn keypoint(x: f64, y: f64, confidence: f64) -> Result<RawKeypoint, String> {
     Ok(RawKeypoint { x, y, confidence: confidence.max(0.0) })
 }
 
-fn layout_for_count(
+pub(crate) fn layout_for_count(
     count: usize,
     allowed: &[Layout],
     forced: Option<Layout>,
@@ -645,65 +696,11 @@ fn read_mediapipe(
         ),
         _ => return Err(Error::input(path, "expected a list of frames")),
     };
-    let mut frames = Vec::with_capacity(frames_value.len());
-    for (i, f) in frames_value.iter().enumerate() {
-        let landmarks = match f {
-            Value::Null => None,
-            Value::Array(a) => Some(a),
-            Value::Object(m) => match m.get("landmarks").or_else(|| m.get("pose_landmarks")) {
-                Some(Value::Array(a)) => Some(a),
-                Some(Value::Null) | None => None,
-                Some(_) => {
-                    return Err(Error::input(path, format!("frame {i}: landmarks are not a list")));
-                }
-            },
-            _ => {
-                return Err(Error::input(path, format!("frame {i}: expected a list of landmarks")));
-            }
-        };
-        let Some(landmarks) = landmarks.filter(|l| !l.is_empty()) else {
-            frames.push(None);
-            continue;
-        };
-        if landmarks.len() != 33 {
-            return Err(Error::input(
-                path,
-                format!("frame {i}: {} landmarks, expected 33 (MediaPipe Pose)", landmarks.len()),
-            ));
-        }
-        let k = landmarks
-            .iter()
-            .enumerate()
-            .map(|(j, l)| {
-                let get = |key: &str, index: usize| match l {
-                    Value::Object(m) => m.get(key).map(number),
-                    Value::Array(a) => a.get(index).map(number),
-                    _ => Some(None),
-                };
-                let x = get("x", 0).flatten();
-                let y = get("y", 1).flatten();
-                let (Some(x), Some(y)) = (x, y) else {
-                    return Err(Error::input(
-                        path,
-                        format!("frame {i}: landmark {j} has no numeric x and y"),
-                    ));
-                };
-                let visibility = match get("visibility", 3) {
-                    None => 1.0,
-                    Some(Some(v)) => v,
-                    Some(None) => {
-                        return Err(Error::input(
-                            path,
-                            format!("frame {i}: landmark {j}: visibility is not a number"),
-                        ));
-                    }
-                };
-                keypoint(x, y, visibility)
-                    .map_err(|e| Error::input(path, format!("frame {i}: landmark {j} {e}")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        frames.push(Some(k));
-    }
+    let frames = frames_value
+        .iter()
+        .enumerate()
+        .map(|(i, f)| mediapipe_frame(path, &format!("frame {i}"), f))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut input = mediapipe_input(path, frames, image_size.or(file_size), Vec::new())?;
     input.fps = fps_of(path, value.get("fps"))?;
     Ok(input)
@@ -711,6 +708,71 @@ fn read_mediapipe(
 
 /// MediaPipe frames read from JSON or CSV: normalized coordinates scaled to
 /// pixels, when every present one lies in `[-1, 2]`.
+/// One MediaPipe frame: 33 landmarks (`{x, y, z?, visibility?}` or `[x, y, z?,
+/// visibility?]`), or `{"landmarks": [...]}`; `None` for `null`, `[]` or no
+/// landmarks. `what` names the frame in errors.
+pub(crate) fn mediapipe_frame(
+    path: &Path,
+    what: &str,
+    f: &Value,
+) -> Result<Option<Vec<RawKeypoint>>, Error> {
+    let landmarks = match f {
+        Value::Null => None,
+        Value::Array(a) => Some(a),
+        Value::Object(m) => match m.get("landmarks").or_else(|| m.get("pose_landmarks")) {
+            Some(Value::Array(a)) => Some(a),
+            Some(Value::Null) | None => None,
+            Some(_) => {
+                return Err(Error::input(path, format!("{what}: landmarks are not a list")));
+            }
+        },
+        _ => {
+            return Err(Error::input(path, format!("{what}: expected a list of landmarks")));
+        }
+    };
+    let Some(landmarks) = landmarks.filter(|l| !l.is_empty()) else {
+        return Ok(None);
+    };
+    if landmarks.len() != 33 {
+        return Err(Error::input(
+            path,
+            format!("{what}: {} landmarks, expected 33 (MediaPipe Pose)", landmarks.len()),
+        ));
+    }
+    let k = landmarks
+        .iter()
+        .enumerate()
+        .map(|(j, l)| {
+            let get = |key: &str, index: usize| match l {
+                Value::Object(m) => m.get(key).map(number),
+                Value::Array(a) => a.get(index).map(number),
+                _ => Some(None),
+            };
+            let x = get("x", 0).flatten();
+            let y = get("y", 1).flatten();
+            let (Some(x), Some(y)) = (x, y) else {
+                return Err(Error::input(
+                    path,
+                    format!("{what}: landmark {j} has no numeric x and y"),
+                ));
+            };
+            let visibility = match get("visibility", 3) {
+                None => 1.0,
+                Some(Some(v)) => v,
+                Some(None) => {
+                    return Err(Error::input(
+                        path,
+                        format!("{what}: landmark {j}: visibility is not a number"),
+                    ));
+                }
+            };
+            keypoint(x, y, visibility)
+                .map_err(|e| Error::input(path, format!("{what}: landmark {j} {e}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some(k))
+}
+
 fn mediapipe_input(
     path: &Path,
     mut frames: Vec<Option<Vec<RawKeypoint>>>,

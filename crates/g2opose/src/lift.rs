@@ -115,7 +115,7 @@ pub(crate) struct FrameDiagnostics {
 }
 
 impl FrameDiagnostics {
-    fn of(d: &Diagnostics) -> Self {
+    pub(crate) fn of(d: &Diagnostics) -> Self {
         let c = &d.corrections;
         let corrections = [
             ("left_leg", c.left_leg),

@@ -11,6 +11,7 @@ mod input;
 mod lift;
 mod output;
 mod render;
+mod stream;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -98,6 +99,10 @@ struct LiftArgs {
     /// placed about `supposed_depth_m` (5 m) from the camera.
     #[arg(long)]
     height: Option<f64>,
+    /// With `--input - --to jsonl`: the frames with a person held for Step 1
+    /// before the first lifted frame is written.
+    #[arg(long, default_value_t = 50)]
+    warmup: usize,
     /// Frames per second of the input, overriding what the file says (the
     /// whole-clip smoothing works in seconds; without either, 30 is assumed).
     #[arg(long)]
@@ -113,11 +118,14 @@ enum Mode {
     Default,
 }
 
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum StdoutKind {
     Json,
     Csv,
     Bvh,
+    /// JSON Lines: a header line, then one line per frame. With `--input -`,
+    /// each frame is written (and flushed) as soon as it is lifted.
+    Jsonl,
 }
 
 #[derive(Debug, Args)]
@@ -216,6 +224,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         (Some(p), _) => output::Kind::of(p)?,
         (None, Some(StdoutKind::Csv)) => output::Kind::Csv,
         (None, Some(StdoutKind::Bvh)) => output::Kind::Bvh,
+        (None, Some(StdoutKind::Jsonl)) => output::Kind::Jsonl,
         (None, _) => output::Kind::Json,
     };
     let read = input::ReadOptions {
@@ -228,6 +237,9 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         && !(f.is_finite() && f > 0.0 && f <= 10_000.0)
     {
         return Err(Error::Usage(format!("--fps {f}: expected frames per second, above 0")));
+    }
+    if a.input.as_os_str() == "-" && a.to == Some(StdoutKind::Jsonl) {
+        return run_stream(a, params, &read);
     }
     let mut input = if a.input.as_os_str() == "-" {
         input::read_stdin(&read)?
@@ -291,6 +303,49 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
             a.output.as_ref().map(|p| format!(" -> {}", p.display())).unwrap_or_default()
         ),
     );
+    Ok(())
+}
+
+/// `--input - --to jsonl`: frames in as JSON Lines, out as soon as lifted.
+fn run_stream(
+    a: &LiftArgs,
+    params: pipeline::Params,
+    read: &input::ReadOptions,
+) -> Result<(), Error> {
+    if a.warmup == 0 {
+        return Err(Error::Usage("--warmup must be at least 1 frame".into()));
+    }
+    let camera = match (&a.camera, a.image_size) {
+        (Some(path), _) => camera_file::read(path)?,
+        (None, Some((w, h))) => {
+            let c = camera_file::default_for(w, h)?;
+            note(
+                a.quiet,
+                &format!(
+                    "warning: no --camera: assuming a pinhole with a {}° horizontal field of view for {w}x{h}",
+                    camera::DEFAULT_HORIZONTAL_FOV_DEG
+                ),
+            );
+            c
+        }
+        (None, None) => {
+            return Err(Error::Usage(
+                "<stdin>: no camera: give --camera CAMERA.ron or --image-size WIDTHxHEIGHT".into(),
+            ));
+        }
+    };
+    let options = stream::StreamOptions {
+        params,
+        image_size: read.image_size,
+        layout: read.layout,
+        warmup: a.warmup,
+        height_m: a.height,
+    };
+    let stdin = std::io::stdin().lock();
+    let stdout = std::io::stdout().lock();
+    let quiet = a.quiet;
+    let n = stream::run(stdin, stdout, &camera, &options, &mut |t| note(quiet, &t))?;
+    note(a.quiet, &format!("lifted {n} frames from the stream"));
     Ok(())
 }
 

@@ -21,6 +21,9 @@ pub(crate) enum Kind {
     Csv,
     /// Biovision hierarchy with rotations.
     Bvh,
+    /// JSON Lines: the lifted file's fields without the frames as the first line
+    /// (`format: g2opose-lifted-jsonl-v1`), then one frame per line.
+    Jsonl,
 }
 
 impl Kind {
@@ -31,8 +34,9 @@ impl Kind {
             Some("json") => Ok(Kind::Json),
             Some("csv") => Ok(Kind::Csv),
             Some("bvh") => Ok(Kind::Bvh),
+            Some("jsonl") => Ok(Kind::Jsonl),
             _ => Err(Error::Usage(format!(
-                "{}: unknown output type; use a .json, .csv or .bvh file name",
+                "{}: unknown output type; use a .json, .jsonl, .csv or .bvh file name",
                 path.display()
             ))),
         }
@@ -50,7 +54,25 @@ pub(crate) fn render(lifted: &Lifted, kind: Kind) -> Result<String, Error> {
             .map_err(|e| Error::Usage(format!("cannot serialize the result: {e}"))),
         Kind::Csv => Ok(csv(lifted)),
         Kind::Bvh => bvh(lifted),
+        Kind::Jsonl => jsonl(lifted),
     }
+}
+
+/// A header line (the lifted file without its frames), then one line per frame.
+fn jsonl(lifted: &Lifted) -> Result<String, Error> {
+    let bad = |e: serde_json::Error| Error::Usage(format!("cannot serialize the result: {e}"));
+    let mut header = serde_json::to_value(lifted).map_err(bad)?;
+    if let Some(map) = header.as_object_mut() {
+        map.remove("frames");
+        map.insert("format".into(), crate::stream::STREAM_FORMAT.into());
+    }
+    let mut out = serde_json::to_string(&header).map_err(bad)?;
+    out.push('\n');
+    for f in &lifted.frames {
+        out += &serde_json::to_string(f).map_err(bad)?;
+        out.push('\n');
+    }
+    Ok(out)
 }
 
 /// Refuses an output path that is the input file, or lies inside the input

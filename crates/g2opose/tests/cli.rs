@@ -1045,3 +1045,119 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
     std::fs::write(&bad, "frame,landmark,x,y\n0,0,0.5,0.5\n0,1,abc,0.5\n").unwrap();
     rejects(&strs(&args), &out, "line 3: x \"abc\"", 1);
 }
+
+/// A stream of OpenPose frames on stdin, one JSON document per line (CRLF, an
+/// empty frame among them). With `--to jsonl` the header and the lifted frames
+/// come out while the input is still open: the first `--warmup` frames are
+/// held for Step 1, every later one is written as soon as it arrives. Read
+/// whole (`--to json`), the same lines lift exactly like the same frames as an
+/// OpenPose directory.
+#[test]
+fn json_lines_on_stdin_stream_out_frame_by_frame() {
+    use std::io::{BufRead, BufReader, Write};
+    let dir = scratch("stream");
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let frames = poses(40);
+    let line = |i: usize, p: &Pose2| {
+        let people = if i == 17 {
+            json!([])
+        } else {
+            json!([{"pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, p))}])
+        };
+        serde_json::to_string(&json!({"people": people})).unwrap() + "\r\n"
+    };
+    let mut child = bin()
+        .args([
+            "lift",
+            "-i",
+            "-",
+            "-c",
+            camera.to_str().unwrap(),
+            "--to",
+            "jsonl",
+            "--warmup",
+            "10",
+        ])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stdout = child.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        for l in BufReader::new(stdout).lines() {
+            if tx.send(l.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    let wait = std::time::Duration::from_secs(20);
+    // The warm-up, then five more: the header and 15 frames must arrive while
+    // stdin stays open.
+    for (i, p) in frames.iter().enumerate().take(15) {
+        stdin.write_all(line(i, p).as_bytes()).unwrap();
+    }
+    stdin.flush().unwrap();
+    let header: Value = serde_json::from_str(&rx.recv_timeout(wait).expect("no header")).unwrap();
+    assert_eq!(header["format"], "g2opose-lifted-jsonl-v1");
+    assert_eq!(header["joints"].as_array().unwrap().len(), 15);
+    assert_eq!(header["warmup_frames"], 10);
+    let mut got = Vec::new();
+    for _ in 0..15 {
+        got.push(
+            serde_json::from_str::<Value>(&rx.recv_timeout(wait).expect("a frame held back"))
+                .unwrap(),
+        );
+    }
+    for (i, p) in frames.iter().enumerate().skip(15) {
+        stdin.write_all(line(i, p).as_bytes()).unwrap();
+    }
+    drop(stdin);
+    while let Ok(l) = rx.recv_timeout(wait) {
+        got.push(serde_json::from_str(&l).unwrap());
+    }
+    let status = child.wait().unwrap();
+    reader.join().unwrap();
+    assert!(status.success());
+    assert_eq!(got.len(), 40);
+    for (i, f) in got.iter().enumerate() {
+        assert_eq!(f["index"], i);
+        assert_eq!(f["gap"], i == 17, "frame {i}");
+        if let Some(j) = f["joints_m"].as_array() {
+            assert_eq!(j.len(), 15);
+            let z = j[0][2].as_f64().unwrap();
+            assert!(z > 1.0 && z < 20.0, "frame {i}: depth {z}");
+        }
+    }
+
+    // Read whole, JSON Lines lift like an OpenPose directory of the same frames.
+    let text: String = frames.iter().enumerate().map(|(i, p)| line(i, p)).collect();
+    let op = dir.join("openpose");
+    std::fs::create_dir_all(&op).unwrap();
+    for (i, l) in text.lines().enumerate() {
+        std::fs::write(op.join(format!("s_{i:012}_keypoints.json")), l).unwrap();
+    }
+    let from_dir = dir.join("dir.json");
+    let o = run(&strs(&lift_args(&op, &camera, &from_dir, &[])));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut child = bin()
+        .args(["lift", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "json"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("JSON Lines"), "{}", stderr(&o));
+    let whole: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let reference = read_json(&from_dir);
+    check_lifted(&whole, 40);
+    for f in [0, 16, 18, 39] {
+        assert_eq!(joints_of(&whole, f), joints_of(&reference, f), "frame {f}");
+    }
+}
