@@ -68,6 +68,8 @@ pub(crate) struct ReadOptions {
     pub(crate) layout: Option<Layout>,
     /// A corrupt frame file in a directory is an error, not a gap.
     pub(crate) strict: bool,
+    /// The frames are unrelated still images (COCO results), whatever their ids.
+    pub(crate) images: bool,
 }
 
 /// Every layout by the name the own format and `--layout` use.
@@ -116,6 +118,8 @@ pub(crate) struct Input {
     pub(crate) fps: Option<f64>,
     /// What the user should know about how the input was read.
     pub(crate) notes: Vec<String>,
+    /// The frames are unrelated still images, each to be lifted on its own.
+    pub(crate) stills: bool,
 }
 
 /// Reads a file of at most `limit` bytes as text.
@@ -297,7 +301,7 @@ pub(crate) fn from_value(
             let single = ReadOptions { strict: true, ..*o };
             read_openpose_files(path, vec![(path.to_path_buf(), Ok(value.clone()))], &single)
         }
-        Format::Coco => read_coco(path, value, o.layout),
+        Format::Coco => read_coco(path, value, o.layout, o.images),
         Format::Mediapipe => read_mediapipe(path, value, o.image_size),
         Format::H36m => read_h36m(path, value),
         Format::G2opose => read_own(path, value, o.layout),
@@ -357,6 +361,7 @@ impl Raw {
             camera: None,
             fps: None,
             notes: Vec::new(),
+            stills: false,
         })
     }
 }
@@ -576,7 +581,12 @@ fn misplaced_mid_hip(frames: &[Option<Vec<RawKeypoint>>]) -> Option<f64> {
 }
 
 /// COCO keypoint results: `[{"image_id", "keypoints": [51 numbers], "score", "track_id"?}]`.
-fn read_coco(path: &Path, value: &Value, forced: Option<Layout>) -> Result<Input, Error> {
+fn read_coco(
+    path: &Path,
+    value: &Value,
+    forced: Option<Layout>,
+    images: bool,
+) -> Result<Input, Error> {
     const ALLOWED: [Layout; 2] = [Layout::Coco17, Layout::Halpe26];
     let items =
         value.as_array().ok_or_else(|| Error::input(path, "expected a JSON list of detections"))?;
@@ -631,7 +641,25 @@ fn read_coco(path: &Path, value: &Value, forced: Option<Layout>) -> Result<Input
     let layout = layout.ok_or_else(|| Error::input(path, "no detections"))?;
     // Frames in image order: numerically when every id is a number.
     let numeric = dets.iter().all(|d| d.numeric.is_some());
-    dets.sort_by(|a, b| if numeric { a.numeric.cmp(&b.numeric) } else { a.image.cmp(&b.image) });
+    dets.sort_by(|a, b| {
+        let by_image = if numeric { a.numeric.cmp(&b.numeric) } else { a.image.cmp(&b.image) };
+        by_image.then(b.score.total_cmp(&a.score))
+    });
+    let ids: Vec<u64> = dets.iter().filter_map(|d| d.numeric).collect();
+    if images || (numeric && are_stills(&ids)) {
+        // Unrelated images: every detection is a frame of its own, lifted alone.
+        let count = dets.chunk_by(|a, b| a.image == b.image).count();
+        let names = dets.iter().map(|d| d.image.clone()).collect();
+        let frames = dets.iter().map(|d| Some(d.keypoints.clone())).collect();
+        let mut input = Raw { layout, frames }.into_input(path, Format::Coco, names)?;
+        input.stills = true;
+        input.notes.push(format!(
+            "still images{}: {} detection(s) in {count} image(s), each lifted on its own from default proportions",
+            if images { "" } else { " (the image ids are not a frame sequence; --images says so explicitly)" },
+            input.frames.len()
+        ));
+        return Ok(input);
+    }
     let mut notes = Vec::new();
     // With track ids, follow the track seen in the most images.
     let track = {
@@ -670,6 +698,27 @@ fn read_coco(path: &Path, value: &Value, forced: Option<Layout>) -> Result<Input
     let mut input = Raw { layout, frames }.into_input(path, Format::Coco, names)?;
     input.notes = notes;
     Ok(input)
+}
+
+/// Whether sorted numeric image ids look like unrelated images rather than the
+/// frames of a video: a video's ids advance by one step (1, or 5 for every fifth
+/// frame) nearly always, so they are stills when under half of the steps equal
+/// the most common one, when that step is over 10, or when there is one image.
+fn are_stills(ids: &[u64]) -> bool {
+    let mut unique = ids.to_vec();
+    unique.dedup();
+    if unique.len() < 2 {
+        return true;
+    }
+    let mut steps: Vec<u64> = unique.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_unstable();
+    let (mut mode, mut best) = (steps[0], 0);
+    for run in steps.chunk_by(|a, b| a == b) {
+        if run.len() > best {
+            (mode, best) = (run[0], run.len());
+        }
+    }
+    mode > 10 || 2 * best < steps.len()
 }
 
 /// MediaPipe Pose landmarks.

@@ -169,6 +169,12 @@ impl LiftedFrame {
 /// The frame rate whole-clip smoothing assumes when the input gives none.
 const ASSUMED_FPS: f64 = 30.0;
 
+/// Below this many frames with a person, Step 1 is not run and the default
+/// proportions are used: the max-over-frames estimate of Eq. 1 needs the limbs
+/// seen in several orientations, and a second of video is the least that has
+/// them (docs/results.md: even a whole clip's estimate is off by 33 mm).
+pub(crate) const MIN_STEP1_FRAMES: usize = 20;
+
 /// How to lift.
 #[derive(Clone, Debug)]
 pub(crate) struct Options {
@@ -226,13 +232,26 @@ pub(crate) fn lift(
         ));
     }
     let bad = |e: pipeline::Error| Error::input(&input.path, e.to_string());
-    let proportions = recover_proportions(&[[frames.as_slice()]], params).map_err(bad)?;
+    // Step 1 needs a clip: one image, or a few frames, cannot give proportions.
+    let proportions = if input.stills || usable < MIN_STEP1_FRAMES {
+        if !input.stills {
+            notes.push(format!(
+                "only {usable} frame(s) with a person, under the {MIN_STEP1_FRAMES} Step 1 needs: default human proportions (Winter's table; docs/cli.md)"
+            ));
+        }
+        pipeline::default_proportions(HeadPoint::Face)
+    } else {
+        recover_proportions(&[[frames.as_slice()]], params).map_err(bad)?
+    };
     let spine =
         spine_length_at_depth(&frames, &pinhole, params.supposed_depth_m, params.spine_quantile)
             .map_err(bad)?;
     let lengths = bone_lengths(&proportions, spine);
-    let mut lifter = Lifter::new(pinhole, lengths, params.clone())
-        .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
+    let new_lifter = |lengths| {
+        Lifter::new(pinhole, lengths, params.clone())
+            .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))
+    };
+    let mut lifter = new_lifter(lengths)?;
 
     let bar =
         (options.progress && std::io::stderr().is_terminal() && frames.len() >= 2000).then(|| {
@@ -247,7 +266,22 @@ pub(crate) fn lift(
         });
     let start = Instant::now();
     let mut out = Vec::with_capacity(frames.len());
+    // Each still's spine at the supposed depth, for its own scale.
+    let mut spines = Vec::with_capacity(if input.stills { frames.len() } else { 0 });
     for (i, f) in frames.iter().enumerate() {
+        if input.stills {
+            // Each image from scratch: its own scale (the spine at the supposed
+            // depth from this image), no warm start, no continuity guards.
+            let own = spine_length_at_depth(
+                std::slice::from_ref(f),
+                &pinhole,
+                params.supposed_depth_m,
+                None,
+            )
+            .unwrap_or(spine);
+            spines.push(own);
+            lifter = new_lifter(bone_lengths(&proportions, own))?;
+        }
         out.push(lifter.lift(f).map_err(|e| Error::input(&input.path, format!("frame {i}: {e}")))?);
         if let Some(bar) = &bar
             && i % 512 == 0
@@ -259,8 +293,8 @@ pub(crate) fn lift(
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    // A file is a whole clip: smooth it (Params::clip_smoothing_s).
-    if params.clip_smoothing_s > 0.0 {
+    // A file is a whole clip: smooth it (Params::clip_smoothing_s); stills are not.
+    if params.clip_smoothing_s > 0.0 && !input.stills {
         let fps = input.fps.unwrap_or_else(|| {
             notes.push(format!(
                 "the input gives no frame rate: smoothing over {} s assumes {ASSUMED_FPS} frames per second",
@@ -279,6 +313,11 @@ pub(crate) fn lift(
         }
         None => (Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m }, 1.0),
     };
+    // A still with a height is scaled to it from its own spine.
+    let k_of = |index: usize| match (spines.get(index), options.height_m) {
+        (Some(own), Some(_)) => k * spine / own,
+        _ => k,
+    };
     let lifted_frames = out
         .iter()
         .zip(&input.frames)
@@ -287,7 +326,9 @@ pub(crate) fn lift(
             index,
             name: input.frame_names.get(index).cloned(),
             gap: f.diagnostics.gap,
-            joints_m: f.pose.map(|p| p.positions_m.iter().map(|q| (q.coords * k).into()).collect()),
+            joints_m: f
+                .pose
+                .map(|p| p.positions_m.iter().map(|q| (q.coords * k_of(index)).into()).collect()),
             keypoints_px: raw
                 .joints
                 .iter()

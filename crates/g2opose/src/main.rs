@@ -75,6 +75,10 @@ struct LiftArgs {
     /// becomes a gap with a warning naming it.
     #[arg(long)]
     strict: bool,
+    /// The input's frames are unrelated still images (COCO results): lift each
+    /// detection on its own, from default proportions. Sparse image ids imply it.
+    #[arg(long)]
+    images: bool,
     /// The camera (RON, or JSON by extension): fx, fy, cx, cy, width, height, distortion.
     #[arg(long, short)]
     camera: Option<PathBuf>,
@@ -232,6 +236,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         image_size: a.image_size,
         layout: a.layout,
         strict: a.strict,
+        images: a.images,
     };
     if let Some(f) = a.fps
         && !(f.is_finite() && f > 0.0 && f <= 10_000.0)

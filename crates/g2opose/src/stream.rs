@@ -236,8 +236,15 @@ pub(crate) fn run(
             // Step 1 over the held frames, then the header line.
             let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
             let bad = |e: pipeline::Error| Error::input(path, e.to_string());
-            let proportions =
-                recover_proportions(&[[frames.as_slice()]], &o.params).map_err(bad)?;
+            let proportions = if people < crate::lift::MIN_STEP1_FRAMES {
+                note(format!(
+                    "only {people} frame(s) with a person before lifting, under the {} Step 1 needs: default human proportions",
+                    crate::lift::MIN_STEP1_FRAMES
+                ));
+                pipeline::default_proportions(HeadPoint::Face)
+            } else {
+                recover_proportions(&[[frames.as_slice()]], &o.params).map_err(bad)?
+            };
             let spine = pipeline::spine_length_at_depth(
                 &frames,
                 &pinhole,

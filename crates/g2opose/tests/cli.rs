@@ -1161,3 +1161,70 @@ fn json_lines_on_stdin_stream_out_frame_by_frame() {
         assert_eq!(joints_of(&whole, f), joints_of(&reference, f), "frame {f}");
     }
 }
+
+/// An MMPose evaluation dump over unrelated images: sparse numeric image ids,
+/// one or two people per image. Each detection is lifted on its own, from
+/// default proportions: lifting one image alone gives exactly what it gets
+/// among the others. `--images` says so for ids that look like a sequence; a
+/// clip too short for Step 1 gets the default proportions with a note.
+#[test]
+fn still_images_are_lifted_each_on_its_own() {
+    let dir = scratch("stills");
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let frames = poses(60);
+    let ids = [397133u64, 37777, 252219, 87038, 174482, 403385];
+    let mut dets = Vec::new();
+    for (n, &id) in ids.iter().enumerate() {
+        let k = flat(&keypoints(Layout::Coco17, &frames[10 * n]));
+        dets.push(json!({"image_id": id, "category_id": 1, "keypoints": k, "score": 0.9}));
+        if n == 2 {
+            let other = flat(&keypoints(Layout::Coco17, &frames[10 * n + 5]));
+            let other: Vec<f64> =
+                other.chunks(3).flat_map(|c| [c[0] - 150.0, c[1], c[2]]).collect();
+            dets.push(json!({"image_id": id, "category_id": 1, "keypoints": other, "score": 0.7}));
+        }
+    }
+    let lift = |name: &str, doc: &Value, extra: &[&str]| {
+        let input = dir.join(format!("{name}.json"));
+        write(&input, doc);
+        let out = dir.join(format!("{name}-out.json"));
+        let o = run(&strs(&lift_args(&input, &camera, &out, extra)));
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        (read_json(&out), stderr(&o))
+    };
+    let (all, log) = lift("dump", &Value::Array(dets.clone()), &[]);
+    assert!(log.contains("still images") && log.contains("7 detection(s) in 6 image(s)"), "{log}");
+    let f = all["frames"].as_array().unwrap();
+    assert_eq!(f.len(), 7);
+    // In image id order, the higher score first within an image.
+    let names: Vec<&str> = f.iter().map(|x| x["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["37777", "87038", "174482", "252219", "252219", "397133", "403385"]);
+    for x in f {
+        assert_eq!(x["diagnostics"]["reinitialized"], true);
+        assert_eq!(x["gap"], false);
+    }
+    // One image alone: the same numbers.
+    let alone = Value::Array(vec![dets[2].clone()]);
+    let (one, _) = lift("alone", &alone, &[]);
+    assert_eq!(joints_of(&one, 0), joints_of(&all, 3));
+    // --images on ids that look like frames 0, 1, 2, ...
+    let sequence: Vec<Value> = dets
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let mut d = d.clone();
+            d["image_id"] = json!(i);
+            d
+        })
+        .collect();
+    let (v, log) = lift("forced", &Value::Array(sequence.clone()), &["--images"]);
+    assert!(log.contains("still images:"), "{log}");
+    assert_eq!(v["frames"].as_array().unwrap().len(), 7);
+    assert_eq!(joints_of(&v, 6), joints_of(&all, 6));
+    // Without it they are a (short) clip: Step 1 cannot run on 7 frames.
+    let (v, log) = lift("short", &Value::Array(sequence), &[]);
+    assert!(log.contains("default human proportions"), "{log}");
+    assert!(!log.contains("still images"), "{log}");
+    check_lifted(&v, 7);
+}

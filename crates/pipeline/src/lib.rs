@@ -31,7 +31,8 @@ pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, St
 pub use crate::observe::observe;
 pub use crate::params::{Corrections as CorrectionSwitches, Params, Terms};
 pub use crate::proportions::{
-    bone_lengths, lengths_for_height, recover_proportions, spine_length_at_depth,
+    bone_lengths, default_proportions, lengths_for_height, recover_proportions,
+    spine_length_at_depth,
 };
 
 pub mod scene;

@@ -232,6 +232,39 @@ pub(crate) fn torso_size(frame: &Pose2, camera: &Camera) -> Option<f64> {
     Some(((nk - w) + 0.5 * (ls + rs - lh - rh)).norm() / 2.0)
 }
 
+/// Default human proportions, for when the input cannot give them (a single
+/// image, a clip too short for Step 1): Drillis and Contini's segment lengths as
+/// fractions of standing height `H` (1966), as tabulated by Winter, *Biomechanics
+/// and Motor Control of Human Movement* (4th ed., 2009), Fig. 4.1.
+///
+/// With the hip joints at `0.530 H`, the knees at `0.285 H`, the ankles at
+/// `0.039 H` and the shoulders at `0.818 H`: the spine (Waist to Neck) is
+/// `0.288 H`, the thigh `0.245 H`, the shin `0.246 H`, the upper arm `0.186 H`,
+/// the forearm `0.146 H`; half the shoulder width `0.259 H / 2` and half the hip
+/// width `0.191 H / 2`; the Neck to the face (the nose, between the eyes at
+/// `0.936 H` and the chin at `0.870 H`) about `0.082 H`, to the head top
+/// `0.182 H`. Divided by the spine, as [`recover_proportions`] returns them.
+///
+/// These are anatomical landmarks, close to what image keypoint detectors are
+/// trained on (COCO's hips and shoulders are the joints' surface positions); a
+/// motion-capture skeleton with joint centres inside the body (Human3.6M's) has
+/// narrower hips and shoulders, and Step 1 from a clip is better there
+/// (docs/results.md measured both).
+pub fn default_proportions(head: skeleton::HeadPoint) -> [f64; NUM_BONES] {
+    const H_SPINE: f64 = 0.288;
+    let neck_head = match head {
+        skeleton::HeadPoint::Face => 0.082,
+        skeleton::HeadPoint::Top => 0.182,
+    };
+    let (shoulder, upper, fore) = (0.259 / 2.0, 0.186, 0.146);
+    let (hip, thigh, shin) = (0.191 / 2.0, 0.245, 0.246);
+    [
+        H_SPINE, neck_head, shoulder, upper, fore, shoulder, upper, fore, hip, thigh, shin, hip,
+        thigh, shin,
+    ]
+    .map(|l| l / H_SPINE)
+}
+
 /// Bone lengths from proportions and a spine length (Eq. 6: `L_j = s_j L_0`).
 pub fn bone_lengths(proportions: &[f64; NUM_BONES], spine_m: f64) -> [f64; NUM_BONES] {
     proportions.map(|s| s * spine_m)
@@ -247,4 +280,32 @@ pub fn lengths_for_height(proportions: &[f64; NUM_BONES], height_m: f64) -> [f64
         + proportions[0]
         + proportions[Joint::Head.index() - 1];
     bone_lengths(proportions, height_m / (1.1 * chain))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_proportions_are_symmetric_and_inside_the_limb_bounds() {
+        for head in [skeleton::HeadPoint::Face, skeleton::HeadPoint::Top] {
+            let p = default_proportions(head);
+            assert_eq!(p[0], 1.0);
+            let bone = |j: Joint| p[j.index() - 1];
+            for &(l, r) in crate::robust::CHAINS.iter().flatten() {
+                assert_eq!(bone(l), bone(r));
+            }
+            // The table satisfies the bounds Step 1 enforces: raising changes nothing.
+            let mut raised = p;
+            anthropometric_bounds(&mut raised);
+            assert_eq!(raised, p);
+            // Winter's 0.245 H thigh against a 0.288 H spine.
+            assert!((bone(Joint::LeftKnee) - 0.245 / 0.288).abs() < 1e-12);
+        }
+        let (face, top) = (
+            default_proportions(skeleton::HeadPoint::Face),
+            default_proportions(skeleton::HeadPoint::Top),
+        );
+        assert!(face[1] < top[1]);
+    }
 }

@@ -6,7 +6,7 @@ use skeleton::{Joint, Pose2};
 
 /// The left and right chains whose labels a detector swaps: the arms (with
 /// the shoulders) and the legs (with the hips).
-const CHAINS: [[(Joint, Joint); 3]; 2] = [
+pub(crate) const CHAINS: [[(Joint, Joint); 3]; 2] = [
     [
         (Joint::LeftShoulder, Joint::RightShoulder),
         (Joint::LeftElbow, Joint::RightElbow),
