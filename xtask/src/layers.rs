@@ -6,12 +6,13 @@ use std::path::Path;
 ///
 /// Normal and build dependencies count; dev-dependencies do not.
 const RULES: &[(&str, &[&str])] = &[
-    ("graphopt", &["skeleton", "camera", "constraints", "eval", "pipeline", "g2opose"]),
-    ("skeleton", &["graphopt", "camera", "constraints", "eval", "pipeline", "g2opose"]),
-    ("camera", &["graphopt", "skeleton", "constraints", "eval", "pipeline", "g2opose"]),
-    ("constraints", &["eval", "pipeline", "g2opose"]),
-    ("eval", &["graphopt", "constraints", "pipeline", "g2opose"]),
-    ("pipeline", &["eval", "g2opose"]),
+    ("graphopt", &["skeleton", "camera", "constraints", "eval", "pipeline", "g2opose", "formats"]),
+    ("skeleton", &["graphopt", "camera", "constraints", "eval", "pipeline", "g2opose", "formats"]),
+    ("camera", &["graphopt", "skeleton", "constraints", "eval", "pipeline", "g2opose", "formats"]),
+    ("constraints", &["eval", "pipeline", "g2opose", "formats"]),
+    ("eval", &["graphopt", "constraints", "pipeline", "g2opose", "formats"]),
+    ("pipeline", &["eval", "g2opose", "formats"]),
+    ("formats", &["graphopt", "constraints", "pipeline", "g2opose"]),
 ];
 
 /// Fails if any crate of the workspace depends on one it must not.

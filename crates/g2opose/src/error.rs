@@ -24,6 +24,9 @@ pub(crate) enum Error {
     /// The command line asks for something impossible.
     #[error("{0}")]
     Usage(String),
+    /// An input or camera file could not be read (the `formats` crate).
+    #[error(transparent)]
+    Formats(#[from] formats::Error),
     /// The lifter rejected its set-up (parameters, lengths) or failed.
     #[error("lifting: {0}")]
     Pipeline(#[from] pipeline::Error),

@@ -14,9 +14,9 @@ use pipeline::{
 use serde::{Deserialize, Serialize};
 use skeleton::{HeadPoint, Joint, Keypoint, NUM_BONES, NUM_JOINTS, Pose2, Pose3};
 
-use crate::camera_file::CameraFile;
 use crate::error::Error;
-use crate::input::Input;
+use formats::camera_file::CameraFile;
+use formats::keypoints::Input;
 
 /// The format tag of lifted files.
 pub(crate) const LIFTED_FORMAT: &str = "g2opose-lifted-v1";
@@ -365,7 +365,7 @@ pub(crate) fn lift(
 impl Lifted {
     /// Reads and checks a lifted file.
     pub(crate) fn read(path: &Path) -> Result<(Lifted, Camera), Error> {
-        let text = crate::input::read_capped(path, crate::input::MAX_INPUT_BYTES)?;
+        let text = formats::keypoints::read_capped(path, formats::keypoints::MAX_INPUT_BYTES)?;
         let lifted: Lifted = serde_json::from_str(&text)
             .map_err(|e| Error::input(path, format!("not a lifted file ({LIFTED_FORMAT}): {e}")))?;
         if lifted.format != LIFTED_FORMAT {

@@ -4,10 +4,8 @@
 //! errors to stderr, one line each. Every error names the file and the
 //! problem and exits with code 1 (2 for a wrong command line); nothing panics.
 
-mod camera_file;
 mod demo;
 mod error;
-mod input;
 mod lift;
 mod output;
 mod render;
@@ -19,8 +17,10 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
+use formats::camera_file;
+use formats::keypoints::{self as input, Format};
+
 use crate::error::Error;
-use crate::input::Format;
 
 const AFTER_HELP: &str = "\
 Examples:
@@ -63,8 +63,9 @@ struct LiftArgs {
     /// The 2D keypoints: a file, an OpenPose directory, or `-` for stdin.
     #[arg(long, short)]
     input: PathBuf,
-    /// The input format; guessed from the content when absent.
-    #[arg(long, short, value_enum)]
+    /// The input format: openpose, coco, mediapipe, h36m or g2opose; guessed
+    /// from the content when absent.
+    #[arg(long, short, value_parser = parse_format)]
     format: Option<Format>,
     /// The keypoint layout, overriding the format's own: g2opose15, coco17, body25,
     /// body25b (OpenPose BODY_25B, Pose2Sim's), coco18, mediapipe33, halpe26,
@@ -155,6 +156,13 @@ struct DemoArgs {
     output: PathBuf,
 }
 
+fn parse_format(text: &str) -> Result<Format, String> {
+    Format::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+        format!("unknown format {text:?}; expected one of {}", names.join(", "))
+    })
+}
+
 fn main() -> ExitCode {
     // The last line of defence: a bug must still end in one line, not a backtrace.
     std::panic::set_hook(Box::new(|info| {
@@ -186,7 +194,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("g2opose: error: {e}");
-            ExitCode::from(if matches!(e, Error::Usage(_)) { 2 } else { 1 })
+            let usage = matches!(e, Error::Usage(_) | Error::Formats(formats::Error::ImageSize(_)));
+            ExitCode::from(if usage { 2 } else { 1 })
         }
     }
 }

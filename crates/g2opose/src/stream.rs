@@ -14,11 +14,12 @@ use std::path::Path;
 use camera::Camera;
 use pipeline::{Lifter, Params, bone_lengths, lengths_for_height, recover_proportions};
 use serde_json::{Value, json};
-use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2, RawKeypoint};
+use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2};
 
-use crate::camera_file::CameraFile;
+use formats::camera_file::CameraFile;
+use formats::keypoints::{self, MAX_PIXEL};
+
 use crate::error::Error;
-use crate::input::{self, MAX_PIXEL};
 use crate::lift::{FrameDiagnostics, LiftedFrame};
 
 /// The format tag of the first line of a lifted stream.
@@ -33,82 +34,6 @@ pub(crate) struct StreamOptions {
     /// Frames with a person held for Step 1 before the first output.
     pub(crate) warmup: usize,
     pub(crate) height_m: Option<f64>,
-}
-
-/// One line's frame: the keypoints of one person in `layout`, or nobody.
-///
-/// Accepted per line: an OpenPose frame (`{"people": [...]}`, the person with the
-/// highest total confidence), a COCO detection (`{"keypoints": [x, y, v, ...]}`,
-/// COCO-17 or Halpe-26 by count), our own `{"layout": NAME, "keypoints": [[x, y,
-/// c], ...]}`, a MediaPipe frame (33 landmarks, or `{"landmarks": [...]}`), and
-/// `null` or `[]` for nobody.
-pub(crate) fn parse_frame(
-    path: &Path,
-    what: &str,
-    v: &Value,
-    forced: Option<Layout>,
-) -> Result<Option<(Layout, Vec<RawKeypoint>)>, Error> {
-    if let Some(people) = v.get("people").and_then(Value::as_array) {
-        const ALLOWED: [Layout; 2] = [Layout::OpenPoseBody25, Layout::OpenPoseCoco18];
-        let mut best: Option<(f64, Layout, Vec<RawKeypoint>)> = None;
-        for (i, person) in people.iter().enumerate() {
-            let Some(values) = person.get("pose_keypoints_2d").and_then(Value::as_array) else {
-                return Err(Error::input(
-                    path,
-                    format!("{what}: person {i} has no pose_keypoints_2d"),
-                ));
-            };
-            if values.is_empty() {
-                continue;
-            }
-            let who = format!("{what}: person {i}");
-            let k = input::triples(values, &who).map_err(|e| Error::input(path, e))?;
-            let l = input::layout_for_count(k.len(), &ALLOWED, forced, path, &who)?;
-            let score: f64 = k.iter().map(|k| k.confidence).sum();
-            if best.as_ref().is_none_or(|(s, _, _)| score > *s) {
-                best = Some((score, l, k));
-            }
-        }
-        return Ok(best.map(|(_, l, k)| (l, k)));
-    }
-    match v {
-        Value::Null => Ok(None),
-        Value::Array(a) if a.is_empty() => Ok(None),
-        Value::Object(m) if m.contains_key("keypoints") => {
-            let list = m["keypoints"]
-                .as_array()
-                .ok_or_else(|| Error::input(path, format!("{what}: keypoints is not a list")))?;
-            if let Some(tag) = m.get("layout").and_then(Value::as_str) {
-                let layout = forced
-                    .map_or_else(|| input::parse_layout(tag), Ok)
-                    .map_err(|e| Error::input(path, format!("{what}: {e}")))?;
-                let flat: Vec<Value> = list
-                    .iter()
-                    .map(|p| p.as_array().filter(|a| a.len() == 3).cloned())
-                    .collect::<Option<Vec<_>>>()
-                    .ok_or_else(|| {
-                        Error::input(
-                            path,
-                            format!("{what}: keypoints must be [x, y, confidence] triples"),
-                        )
-                    })?
-                    .into_iter()
-                    .flatten()
-                    .collect();
-                let k = input::triples(&flat, what).map_err(|e| Error::input(path, e))?;
-                let l = input::layout_for_count(k.len(), &[layout], Some(layout), path, what)?;
-                return Ok(Some((l, k)));
-            }
-            const ALLOWED: [Layout; 2] = [Layout::Coco17, Layout::Halpe26];
-            let k = input::triples(list, what).map_err(|e| Error::input(path, e))?;
-            let l = input::layout_for_count(k.len(), &ALLOWED, forced, path, what)?;
-            Ok(Some((l, k)))
-        }
-        _ => {
-            let k = input::mediapipe_frame(path, what, v)?;
-            Ok(k.map(|k| (Layout::MediaPipe33, k)))
-        }
-    }
 }
 
 /// Lifts a JSON Lines stream from `reader` to `out`; returns the frames written.
@@ -155,7 +80,7 @@ pub(crate) fn run(
                 }
                 let v: Value = serde_json::from_str(line)
                     .map_err(|e| Error::input(path, format!("{what}: invalid JSON: {e}")))?;
-                let parsed = parse_frame(path, &what, &v, o.layout)?;
+                let parsed = keypoints::parse_line(path, &what, &v, o.layout)?;
                 let mut raw = Pose2::default();
                 if let Some((l, mut k)) = parsed {
                     if *layout.get_or_insert(l) != l {
@@ -333,51 +258,4 @@ fn lift_and_write(
     let v =
         serde_json::to_value(&line).map_err(|e| Error::Usage(format!("cannot serialize: {e}")))?;
     write(out, &v)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn parse(text: &str) -> Result<Option<(Layout, Vec<RawKeypoint>)>, Error> {
-        parse_frame(Path::new("<stdin>"), "line 1", &serde_json::from_str(text).unwrap(), None)
-    }
-
-    fn flat(n: usize) -> String {
-        let v: Vec<String> = (0..n).map(|i| format!("{}, {}, 0.9", 10 + i, 20 + i)).collect();
-        v.join(", ")
-    }
-
-    #[test]
-    fn every_per_frame_shape_is_read_with_its_layout() {
-        let op = format!(r#"{{"people": [{{"pose_keypoints_2d": [{}]}}]}}"#, flat(25));
-        assert_eq!(parse(&op).unwrap().unwrap().0, Layout::OpenPoseBody25);
-        let coco = format!(r#"{{"image_id": 3, "keypoints": [{}]}}"#, flat(17));
-        assert_eq!(parse(&coco).unwrap().unwrap().0, Layout::Coco17);
-        let halpe = format!(r#"{{"keypoints": [{}]}}"#, flat(26));
-        assert_eq!(parse(&halpe).unwrap().unwrap().0, Layout::Halpe26);
-        let own: Vec<String> = (0..15).map(|i| format!("[{i}, {i}, 1]")).collect();
-        let own = format!(r#"{{"layout": "g2opose15", "keypoints": [{}]}}"#, own.join(","));
-        let (l, k) = parse(&own).unwrap().unwrap();
-        assert_eq!((l, k.len(), k[3].x), (Layout::Model15, 15, 3.0));
-        let mp: Vec<String> = (0..33).map(|i| format!(r#"{{"x": {i}, "y": 5}}"#)).collect();
-        assert_eq!(parse(&format!("[{}]", mp.join(","))).unwrap().unwrap().0, Layout::MediaPipe33);
-        for nobody in ["null", "[]", r#"{"people": []}"#, r#"{"landmarks": null}"#] {
-            assert!(parse(nobody).unwrap().is_none(), "{nobody}");
-        }
-    }
-
-    #[test]
-    fn wrong_frames_say_which_line_and_why() {
-        for (text, needle) in [
-            (format!(r#"{{"keypoints": [{}]}}"#, flat(18)), "18 keypoints"),
-            (r#"{"layout": "coco17", "keypoints": [[1, 2]]}"#.to_string(), "triples"),
-            (r#"{"layout": "nope", "keypoints": []}"#.to_string(), "unknown layout"),
-            ("[1, 2, 3]".to_string(), "landmarks"),
-            (r#"{"people": [{"x": 1}]}"#.to_string(), "pose_keypoints_2d"),
-        ] {
-            let e = parse(&text).unwrap_err().to_string();
-            assert!(e.contains("line 1") && e.contains(needle), "{text}: {e}");
-        }
-    }
 }

@@ -6,7 +6,7 @@ use camera::{Camera, DEFAULT_HORIZONTAL_FOV_DEG, Distortion, Intrinsics};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-use crate::input::read_capped;
+use crate::keypoints::read_capped;
 
 /// A camera as written in a `--camera` file, in pixels.
 ///
@@ -20,33 +20,50 @@ use crate::input::read_capped;
 /// JSON: the same keys; `"distortion": {"opencv": {"radial": [..], "tangential": [..]}}`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct CameraFile {
-    pub(crate) fx: f64,
-    pub(crate) fy: f64,
-    pub(crate) cx: f64,
-    pub(crate) cy: f64,
-    pub(crate) width: u32,
-    pub(crate) height: u32,
+pub struct CameraFile {
+    /// Horizontal focal length, pixels.
+    pub fx: f64,
+    /// Vertical focal length, pixels.
+    pub fy: f64,
+    /// Principal point, pixels from the left.
+    pub cx: f64,
+    /// Principal point, pixels from the top.
+    pub cy: f64,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// The lens model (default: none).
     #[serde(default)]
-    pub(crate) distortion: DistortionFile,
+    pub distortion: DistortionFile,
 }
 
 /// The lens model of a camera file.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub(crate) enum DistortionFile {
+pub enum DistortionFile {
     /// A pinhole.
     #[default]
     None,
     /// OpenCV's `k1 k2 p1 p2 k3`, as `radial: [k1, k2, k3]`, `tangential: [p1, p2]`.
-    Opencv { radial: [f64; 3], tangential: [f64; 2] },
+    Opencv {
+        /// `k1 k2 k3`.
+        radial: [f64; 3],
+        /// `p1 p2`.
+        tangential: [f64; 2],
+    },
     /// The Human3.6M model (VideoPose3D's coefficient order).
-    H36m { radial: [f64; 3], tangential: [f64; 2] },
+    H36m {
+        /// Radial coefficients.
+        radial: [f64; 3],
+        /// Tangential coefficients.
+        tangential: [f64; 2],
+    },
 }
 
 impl CameraFile {
     /// The camera file of a checked camera.
-    pub(crate) fn of(camera: &Camera) -> Self {
+    pub fn of(camera: &Camera) -> Self {
         let k = camera.intrinsics();
         let distortion = match *camera.distortion() {
             Distortion::None => DistortionFile::None,
@@ -73,7 +90,7 @@ impl CameraFile {
     /// horizontal field of view between about 157° and 0.6°), and the principal
     /// point inside the image: values outside are typos or another unit, and
     /// lifting through them gives nonsense far from the error's cause.
-    pub(crate) fn to_camera(&self, path: &Path) -> Result<Camera, Error> {
+    pub fn to_camera(&self, path: &Path) -> Result<Camera, Error> {
         let (lo, hi) = FOCAL_RANGE;
         for (name, f, size, axis) in
             [("fx", self.fx, self.width, "width"), ("fy", self.fy, self.height, "height")]
@@ -115,10 +132,10 @@ impl CameraFile {
 }
 
 /// The accepted focal lengths, as multiples of the image size along their axis.
-pub(crate) const FOCAL_RANGE: (f64, f64) = (0.1, 100.0);
+pub const FOCAL_RANGE: (f64, f64) = (0.1, 100.0);
 
 /// Reads a camera file: JSON if its name ends in `.json`, RON otherwise.
-pub(crate) fn read(path: &Path) -> Result<Camera, Error> {
+pub fn read(path: &Path) -> Result<Camera, Error> {
     let text = read_capped(path, 1 << 20)?;
     let file: CameraFile = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         serde_json::from_str(&text).map_err(|e| Error::input(path, format!("camera JSON: {e}")))?
@@ -130,14 +147,14 @@ pub(crate) fn read(path: &Path) -> Result<Camera, Error> {
 
 /// A pinhole for an uncalibrated camera of `width x height` pixels with the
 /// default horizontal field of view.
-pub(crate) fn default_for(width: u32, height: u32) -> Result<Camera, Error> {
+pub fn default_for(width: u32, height: u32) -> Result<Camera, Error> {
     Intrinsics::from_fov(width, height, DEFAULT_HORIZONTAL_FOV_DEG)
         .map(Camera::pinhole)
-        .map_err(|e| Error::Usage(format!("--image-size: {e}")))
+        .map_err(|e| Error::ImageSize(e.to_string()))
 }
 
 /// Parses `WxH`.
-pub(crate) fn parse_image_size(text: &str) -> Result<(u32, u32), String> {
+pub fn parse_image_size(text: &str) -> Result<(u32, u32), String> {
     let (w, h) = text
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, e.g. 1920x1080, got {text:?}"))?;

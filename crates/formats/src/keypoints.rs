@@ -1,5 +1,6 @@
-//! Reading 2D keypoints: OpenPose, COCO results, MediaPipe, Human3.6M
-//! detections and the project's own format, with format guessing.
+//! Reading 2D keypoints: OpenPose, COCO results, MediaPipe (JSON and CSV),
+//! Human3.6M detections, JSON Lines and the project's own format, with format
+//! guessing.
 //!
 //! Every reader turns its file into per-frame keypoint lists of one [`Layout`]
 //! (or the model's own 15 joints); [`Input`] holds the converted [`Pose2`]
@@ -17,21 +18,21 @@ use crate::error::Error;
 
 /// The largest input file read, bytes: far above any real keypoint file, and
 /// small enough that a wrong path (a video, a disk image) fails at once.
-pub(crate) const MAX_INPUT_BYTES: u64 = 512 << 20;
+pub const MAX_INPUT_BYTES: u64 = 512 << 20;
 
 /// The most frames (files of an OpenPose directory, or frames of a file).
-pub(crate) const MAX_FRAMES: usize = 10_000_000;
+pub const MAX_FRAMES: usize = 10_000_000;
 
 /// The largest pixel coordinate accepted: a thousand times a large image.
 /// Beyond it a value is garbage, and squaring it would overflow the solver.
-pub(crate) const MAX_PIXEL: f64 = 1e7;
+pub const MAX_PIXEL: f64 = 1e7;
 
 /// The format tag of the project's own keypoint files.
-pub(crate) const OWN_FORMAT: &str = "g2opose-keypoints-v1";
+pub const OWN_FORMAT: &str = "g2opose-keypoints-v1";
 
 /// An input format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum Format {
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
     /// OpenPose JSON: a directory of per-frame files or one file (BODY_25 or COCO-18).
     Openpose,
     /// COCO keypoint results: a list of `{image_id, keypoints, score}` (COCO-17 or Halpe-26).
@@ -45,8 +46,17 @@ pub(crate) enum Format {
 }
 
 impl Format {
+    /// Every format.
+    pub const ALL: [Format; 5] =
+        [Format::Openpose, Format::Coco, Format::Mediapipe, Format::H36m, Format::G2opose];
+
+    /// The format with this name (as [`Format::name`] gives it), ignoring case.
+    pub fn from_name(name: &str) -> Option<Format> {
+        Format::ALL.into_iter().find(|f| f.name().eq_ignore_ascii_case(name))
+    }
+
     /// The name used on the command line.
-    pub(crate) fn name(self) -> &'static str {
+    pub fn name(self) -> &'static str {
         match self {
             Format::Openpose => "openpose",
             Format::Coco => "coco",
@@ -59,17 +69,17 @@ impl Format {
 
 /// How to read an input: everything the command line says about it.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct ReadOptions {
+pub struct ReadOptions {
     /// The format; guessed from the content when `None`.
-    pub(crate) format: Option<Format>,
+    pub format: Option<Format>,
     /// The image size (normalized MediaPipe coordinates need it).
-    pub(crate) image_size: Option<(u32, u32)>,
+    pub image_size: Option<(u32, u32)>,
     /// The keypoint layout, overriding the one the format implies.
-    pub(crate) layout: Option<Layout>,
+    pub layout: Option<Layout>,
     /// A corrupt frame file in a directory is an error, not a gap.
-    pub(crate) strict: bool,
+    pub strict: bool,
     /// The frames are unrelated still images (COCO results), whatever their ids.
-    pub(crate) images: bool,
+    pub images: bool,
 }
 
 /// Every layout by the name the own format and `--layout` use.
@@ -90,7 +100,7 @@ fn layout_from_tag(tag: &str) -> Option<Layout> {
 }
 
 /// Parses `--layout NAME`.
-pub(crate) fn parse_layout(text: &str) -> Result<Layout, String> {
+pub fn parse_layout(text: &str) -> Result<Layout, String> {
     layout_from_tag(text).ok_or_else(|| {
         let names: Vec<&str> = LAYOUT_TAGS.iter().map(|(n, _)| *n).collect();
         format!("unknown layout {text:?}; expected one of {}", names.join(", "))
@@ -99,31 +109,31 @@ pub(crate) fn parse_layout(text: &str) -> Result<Layout, String> {
 
 /// A read input.
 #[derive(Clone, Debug)]
-pub(crate) struct Input {
+pub struct Input {
     /// The file or directory read.
-    pub(crate) path: PathBuf,
+    pub path: PathBuf,
     /// Its format.
-    pub(crate) format: Format,
+    pub format: Format,
     /// Its keypoint layout.
-    pub(crate) layout: Layout,
+    pub layout: Layout,
     /// Per frame, the model's joints in pixels (no joint where nobody was seen).
-    pub(crate) frames: Vec<Pose2>,
+    pub frames: Vec<Pose2>,
     /// Frame names (OpenPose file names, COCO image ids), where the format has them.
-    pub(crate) frame_names: Vec<String>,
+    pub frame_names: Vec<String>,
     /// The image size, if the file says.
-    pub(crate) image_size: Option<(u32, u32)>,
+    pub image_size: Option<(u32, u32)>,
     /// The camera, if the file holds or names one.
-    pub(crate) camera: Option<Camera>,
+    pub camera: Option<Camera>,
     /// Frames per second, if the file says.
-    pub(crate) fps: Option<f64>,
+    pub fps: Option<f64>,
     /// What the user should know about how the input was read.
-    pub(crate) notes: Vec<String>,
+    pub notes: Vec<String>,
     /// The frames are unrelated still images, each to be lifted on its own.
-    pub(crate) stills: bool,
+    pub stills: bool,
 }
 
 /// Reads a file of at most `limit` bytes as text.
-pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
+pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
     let meta = std::fs::metadata(path).map_err(|e| Error::input(path, e.to_string()))?;
     if meta.is_dir() {
         return Err(Error::input(path, "is a directory, expected a file"));
@@ -165,7 +175,7 @@ fn guess(value: &Value) -> Option<Format> {
 }
 
 /// Reads `path` in `format`, or in the format guessed from its content.
-pub(crate) fn read(path: &Path, o: &ReadOptions) -> Result<Input, Error> {
+pub fn read(path: &Path, o: &ReadOptions) -> Result<Input, Error> {
     let meta = std::fs::metadata(path).map_err(|e| Error::input(path, e.to_string()))?;
     let mut notes = Vec::new();
     let format = o.format;
@@ -210,7 +220,7 @@ fn finish(path: &Path, mut notes: Vec<String>, mut input: Input) -> Result<Input
 }
 
 /// Reads a JSON document from standard input (at most [`MAX_INPUT_BYTES`]).
-pub(crate) fn read_stdin(o: &ReadOptions) -> Result<Input, Error> {
+pub fn read_stdin(o: &ReadOptions) -> Result<Input, Error> {
     use std::io::Read;
     let path = Path::new("<stdin>");
     let mut bytes = Vec::new();
@@ -239,7 +249,7 @@ pub(crate) fn read_stdin(o: &ReadOptions) -> Result<Input, Error> {
 }
 
 /// JSON Lines read whole (for outputs other than a stream): each line one frame
-/// in any per-frame shape [`crate::stream::parse_frame`] accepts.
+/// in any per-frame shape [`parse_line`] accepts.
 fn read_json_lines(path: &Path, text: &str, o: &ReadOptions) -> Result<Input, Error> {
     let mut layout = None;
     let mut frames = Vec::new();
@@ -250,7 +260,7 @@ fn read_json_lines(path: &Path, text: &str, o: &ReadOptions) -> Result<Input, Er
         let what = format!("line {}", n + 1);
         let v: Value = serde_json::from_str(line)
             .map_err(|e| Error::input(path, format!("{what}: invalid JSON: {e}")))?;
-        let frame = crate::stream::parse_frame(path, &what, &v, o.layout)?;
+        let frame = parse_line(path, &what, &v, o.layout)?;
         if let Some((l, _)) = &frame
             && *layout.get_or_insert(*l) != *l
         {
@@ -280,7 +290,7 @@ fn read_json_lines(path: &Path, text: &str, o: &ReadOptions) -> Result<Input, Er
 }
 
 /// Reads a parsed document in `format`, or the guessed one (noted).
-pub(crate) fn from_value(
+pub fn from_value(
     path: &Path,
     value: &Value,
     o: &ReadOptions,
@@ -311,11 +321,7 @@ pub(crate) fn from_value(
 
 /// Checks `--layout` against what was read: the formats with one fixed layout
 /// (MediaPipe, Human3.6M) refuse another; the others honoured it already.
-pub(crate) fn forced_layout(
-    path: &Path,
-    input: Input,
-    forced: Option<Layout>,
-) -> Result<Input, Error> {
+pub fn forced_layout(path: &Path, input: Input, forced: Option<Layout>) -> Result<Input, Error> {
     match forced {
         Some(l) if l != input.layout => Err(Error::input(
             path,
@@ -371,7 +377,7 @@ fn number(v: &Value) -> Option<f64> {
 }
 
 /// Keypoints from a flat `[x, y, c, x, y, c, ...]` list.
-pub(crate) fn triples(values: &[Value], what: &str) -> Result<Vec<RawKeypoint>, String> {
+fn triples(values: &[Value], what: &str) -> Result<Vec<RawKeypoint>, String> {
     if !values.len().is_multiple_of(3) {
         return Err(format!(
             "{what}: {} numbers is not a whole number of (x, y, confidence) triples",
@@ -404,7 +410,7 @@ fn keypoint(x: f64, y: f64, confidence: f64) -> Result<RawKeypoint, String> {
     Ok(RawKeypoint { x, y, confidence: confidence.max(0.0) })
 }
 
-pub(crate) fn layout_for_count(
+fn layout_for_count(
     count: usize,
     allowed: &[Layout],
     forced: Option<Layout>,
@@ -760,7 +766,7 @@ fn read_mediapipe(
 /// One MediaPipe frame: 33 landmarks (`{x, y, z?, visibility?}` or `[x, y, z?,
 /// visibility?]`), or `{"landmarks": [...]}`; `None` for `null`, `[]` or no
 /// landmarks. `what` names the frame in errors.
-pub(crate) fn mediapipe_frame(
+pub fn mediapipe_frame(
     path: &Path,
     what: &str,
     f: &Value,
@@ -1224,6 +1230,82 @@ fn read_own(path: &Path, value: &Value, forced: Option<Layout>) -> Result<Input,
     Ok(input)
 }
 
+/// One line's frame: the keypoints of one person in `layout`, or nobody.
+///
+/// Accepted per line: an OpenPose frame (`{"people": [...]}`, the person with the
+/// highest total confidence), a COCO detection (`{"keypoints": [x, y, v, ...]}`,
+/// COCO-17 or Halpe-26 by count), our own `{"layout": NAME, "keypoints": [[x, y,
+/// c], ...]}`, a MediaPipe frame (33 landmarks, or `{"landmarks": [...]}`), and
+/// `null` or `[]` for nobody.
+pub fn parse_line(
+    path: &Path,
+    what: &str,
+    v: &Value,
+    forced: Option<Layout>,
+) -> Result<Option<(Layout, Vec<RawKeypoint>)>, Error> {
+    if let Some(people) = v.get("people").and_then(Value::as_array) {
+        const ALLOWED: [Layout; 2] = [Layout::OpenPoseBody25, Layout::OpenPoseCoco18];
+        let mut best: Option<(f64, Layout, Vec<RawKeypoint>)> = None;
+        for (i, person) in people.iter().enumerate() {
+            let Some(values) = person.get("pose_keypoints_2d").and_then(Value::as_array) else {
+                return Err(Error::input(
+                    path,
+                    format!("{what}: person {i} has no pose_keypoints_2d"),
+                ));
+            };
+            if values.is_empty() {
+                continue;
+            }
+            let who = format!("{what}: person {i}");
+            let k = triples(values, &who).map_err(|e| Error::input(path, e))?;
+            let l = layout_for_count(k.len(), &ALLOWED, forced, path, &who)?;
+            let score: f64 = k.iter().map(|k| k.confidence).sum();
+            if best.as_ref().is_none_or(|(s, _, _)| score > *s) {
+                best = Some((score, l, k));
+            }
+        }
+        return Ok(best.map(|(_, l, k)| (l, k)));
+    }
+    match v {
+        Value::Null => Ok(None),
+        Value::Array(a) if a.is_empty() => Ok(None),
+        Value::Object(m) if m.contains_key("keypoints") => {
+            let list = m["keypoints"]
+                .as_array()
+                .ok_or_else(|| Error::input(path, format!("{what}: keypoints is not a list")))?;
+            if let Some(tag) = m.get("layout").and_then(Value::as_str) {
+                let layout = forced
+                    .map_or_else(|| parse_layout(tag), Ok)
+                    .map_err(|e| Error::input(path, format!("{what}: {e}")))?;
+                let flat: Vec<Value> = list
+                    .iter()
+                    .map(|p| p.as_array().filter(|a| a.len() == 3).cloned())
+                    .collect::<Option<Vec<_>>>()
+                    .ok_or_else(|| {
+                        Error::input(
+                            path,
+                            format!("{what}: keypoints must be [x, y, confidence] triples"),
+                        )
+                    })?
+                    .into_iter()
+                    .flatten()
+                    .collect();
+                let k = triples(&flat, what).map_err(|e| Error::input(path, e))?;
+                let l = layout_for_count(k.len(), &[layout], Some(layout), path, what)?;
+                return Ok(Some((l, k)));
+            }
+            const ALLOWED: [Layout; 2] = [Layout::Coco17, Layout::Halpe26];
+            let k = triples(list, what).map_err(|e| Error::input(path, e))?;
+            let l = layout_for_count(k.len(), &ALLOWED, forced, path, what)?;
+            Ok(Some((l, k)))
+        }
+        _ => {
+            let k = mediapipe_frame(path, what, v)?;
+            Ok(k.map(|k| (Layout::MediaPipe33, k)))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1329,6 +1411,53 @@ mod tests {
                     prop_assert!(k.confidence().is_finite() && k.confidence() > 0.0);
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod line_tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Option<(Layout, Vec<RawKeypoint>)>, Error> {
+        parse_line(Path::new("<stdin>"), "line 1", &serde_json::from_str(text).unwrap(), None)
+    }
+
+    fn flat(n: usize) -> String {
+        let v: Vec<String> = (0..n).map(|i| format!("{}, {}, 0.9", 10 + i, 20 + i)).collect();
+        v.join(", ")
+    }
+
+    #[test]
+    fn every_per_frame_shape_is_read_with_its_layout() {
+        let op = format!(r#"{{"people": [{{"pose_keypoints_2d": [{}]}}]}}"#, flat(25));
+        assert_eq!(parse(&op).unwrap().unwrap().0, Layout::OpenPoseBody25);
+        let coco = format!(r#"{{"image_id": 3, "keypoints": [{}]}}"#, flat(17));
+        assert_eq!(parse(&coco).unwrap().unwrap().0, Layout::Coco17);
+        let halpe = format!(r#"{{"keypoints": [{}]}}"#, flat(26));
+        assert_eq!(parse(&halpe).unwrap().unwrap().0, Layout::Halpe26);
+        let own: Vec<String> = (0..15).map(|i| format!("[{i}, {i}, 1]")).collect();
+        let own = format!(r#"{{"layout": "g2opose15", "keypoints": [{}]}}"#, own.join(","));
+        let (l, k) = parse(&own).unwrap().unwrap();
+        assert_eq!((l, k.len(), k[3].x), (Layout::Model15, 15, 3.0));
+        let mp: Vec<String> = (0..33).map(|i| format!(r#"{{"x": {i}, "y": 5}}"#)).collect();
+        assert_eq!(parse(&format!("[{}]", mp.join(","))).unwrap().unwrap().0, Layout::MediaPipe33);
+        for nobody in ["null", "[]", r#"{"people": []}"#, r#"{"landmarks": null}"#] {
+            assert!(parse(nobody).unwrap().is_none(), "{nobody}");
+        }
+    }
+
+    #[test]
+    fn wrong_frames_say_which_line_and_why() {
+        for (text, needle) in [
+            (format!(r#"{{"keypoints": [{}]}}"#, flat(18)), "18 keypoints"),
+            (r#"{"layout": "coco17", "keypoints": [[1, 2]]}"#.to_string(), "triples"),
+            (r#"{"layout": "nope", "keypoints": []}"#.to_string(), "unknown layout"),
+            ("[1, 2, 3]".to_string(), "landmarks"),
+            (r#"{"people": [{"x": 1}]}"#.to_string(), "pose_keypoints_2d"),
+        ] {
+            let e = parse(&text).unwrap_err().to_string();
+            assert!(e.contains("line 1") && e.contains(needle), "{text}: {e}");
         }
     }
 }
