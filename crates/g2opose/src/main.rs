@@ -60,7 +60,8 @@ enum Command {
 
 #[derive(Debug, Args)]
 struct LiftArgs {
-    /// The 2D keypoints: a file, an OpenPose directory, or `-` for stdin.
+    /// The 2D keypoints: a JSON or CSV file, an OpenPose directory, or `-` for
+    /// stdin (one JSON document, or JSON Lines).
     #[arg(long, short)]
     input: PathBuf,
     /// The input format: openpose, coco, mediapipe, h36m or g2opose; guessed
@@ -87,7 +88,7 @@ struct LiftArgs {
     /// and for normalized MediaPipe landmarks.
     #[arg(long, value_parser = camera_file::parse_image_size)]
     image_size: Option<(u32, u32)>,
-    /// Output file: .json, .csv or .bvh. Standard output (JSON unless --to) when absent.
+    /// Output file: .json, .jsonl, .csv or .bvh. Standard output (JSON unless --to) when absent.
     #[arg(long, short)]
     output: Option<PathBuf>,
     /// The format written to standard output.
