@@ -131,11 +131,130 @@ impl CameraFile {
     }
 }
 
+/// One camera section of a calibration TOML.
+#[derive(Debug, Deserialize)]
+struct TomlCamera {
+    name: Option<String>,
+    size: [f64; 2],
+    matrix: [[f64; 3]; 3],
+    distortions: Vec<f64>,
+    rotation: Option<[f64; 3]>,
+    translation: Option<[f64; 3]>,
+    #[serde(default)]
+    fisheye: bool,
+}
+
+fn read_toml(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
+    let text = read_capped(path, 1 << 20)?;
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| Error::input(path, format!("calibration TOML: {e}")))?;
+    let mut cameras = Vec::new();
+    for (section, value) in &table {
+        let Some(t) = value.as_table().filter(|t| t.contains_key("matrix")) else { continue };
+        let camera: TomlCamera =
+            t.clone().try_into().map_err(|e| Error::input(path, format!("[{section}]: {e}")))?;
+        cameras.push((section.clone(), camera));
+    }
+    let names: Vec<String> = cameras
+        .iter()
+        .map(|(s, c)| {
+            c.name.clone().filter(|n| n != s).map_or_else(|| s.clone(), |n| format!("{s} ({n})"))
+        })
+        .collect();
+    let chosen = match view {
+        Some(v) => cameras
+            .iter()
+            .find(|(s, c)| s == v || c.name.as_deref() == Some(v))
+            .ok_or_else(|| {
+                Error::input(
+                    path,
+                    format!("--view {v}: no such camera; the file has {}", names.join(", ")),
+                )
+            })?,
+        None if cameras.len() == 1 => &cameras[0],
+        None if cameras.is_empty() => {
+            return Err(Error::input(path, "calibration TOML: no camera section (with a matrix)"));
+        }
+        None => {
+            return Err(Error::input(
+                path,
+                format!("holds {} cameras ({}); give --view NAME", cameras.len(), names.join(", ")),
+            ));
+        }
+    };
+    let (section, c) = chosen;
+    let bad = |m: String| Error::input(path, format!("[{section}]: {m}"));
+    if c.fisheye {
+        return Err(bad("fisheye cameras are not supported".into()));
+    }
+    let m = c.matrix;
+    if m[1][0] != 0.0 || m[2] != [0.0, 0.0, 1.0] || m[0][1].abs() > 1e-9 * m[0][0].abs().max(1.0) {
+        return Err(bad("matrix must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)".into()));
+    }
+    let d = &c.distortions;
+    let (radial, tangential) = match d.len() {
+        4 => ([d[0], d[1], 0.0], [d[2], d[3]]),
+        5 => ([d[0], d[1], d[4]], [d[2], d[3]]),
+        n => return Err(bad(format!("distortions has {n} values; expected k1 k2 p1 p2 [k3]"))),
+    };
+    for (name, v) in [("rotation", c.rotation), ("translation", c.translation)] {
+        if v.is_some_and(|v| !v.iter().all(|x| x.is_finite())) {
+            return Err(bad(format!("{name} is not finite")));
+        }
+    }
+    let size = |v: f64, what: &str| {
+        (v.fract() == 0.0 && v >= 1.0 && v <= f64::from(u32::MAX))
+            .then_some(v as u32)
+            .ok_or_else(|| bad(format!("size: the {what} {v} is not a whole number of pixels")))
+    };
+    let distortion = if radial == [0.0; 3] && tangential == [0.0; 2] {
+        DistortionFile::None
+    } else {
+        DistortionFile::Opencv { radial, tangential }
+    };
+    let file = CameraFile {
+        fx: m[0][0],
+        fy: m[1][1],
+        cx: m[0][2],
+        cy: m[1][2],
+        width: size(c.size[0], "width")?,
+        height: size(c.size[1], "height")?,
+        distortion,
+    };
+    file.to_camera(path).map_err(|e| match e {
+        Error::Input { message, .. } => bad(message),
+        other => other,
+    })
+}
+
 /// The accepted focal lengths, as multiples of the image size along their axis.
 pub const FOCAL_RANGE: (f64, f64) = (0.1, 100.0);
 
-/// Reads a camera file: JSON if its name ends in `.json`, RON otherwise.
+/// Reads a camera file: JSON if its name ends in `.json`, an OpenCV/Pose2Sim
+/// calibration if it ends in `.toml` (which must then hold one camera, else
+/// use [`read_view`]), RON otherwise.
 pub fn read(path: &Path) -> Result<Camera, Error> {
+    read_view(path, None)
+}
+
+/// Reads a camera file as [`read`] does; for a calibration TOML holding several
+/// cameras, `view` names the one wanted (its section, or its `name`).
+///
+/// The TOML is the one Pose2Sim and OpenCV-based calibration tools write: a
+/// section per camera with `size = [w, h]`, `matrix` (the 3x3 intrinsics),
+/// `distortions = [k1, k2, p1, p2]` (optionally `k3`), `rotation` (Rodrigues)
+/// and `translation`, and a `[metadata]` section. The extrinsics are read and
+/// checked but not used: a view is lifted in its own camera frame.
+pub fn read_view(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")) {
+        return read_toml(path, view);
+    }
+    if let Some(v) = view {
+        return Err(Error::input(
+            path,
+            format!("--view {v}: only a calibration .toml holds several cameras"),
+        ));
+    }
     let text = read_capped(path, 1 << 20)?;
     let file: CameraFile = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         serde_json::from_str(&text).map_err(|e| Error::input(path, format!("camera JSON: {e}")))?
@@ -227,6 +346,45 @@ mod tests {
             assert!(e.contains("bad.ron") && e.contains(needle), "{e}");
             assert!(!e.contains('\n'), "{e}");
         }
+    }
+
+    #[test]
+    fn calibration_toml_gives_each_camera_by_name() {
+        let p = tmp(
+            "Calib.toml",
+            "[cam_01]\nname = \"cam_01\"\nsize = [ 1920.0, 1080.0,]\n\
+             matrix = [ [ 1400.0, 0.0, 960.0,], [ 0.0, 1401.0, 540.0,], [ 0.0, 0.0, 1.0,],]\n\
+             distortions = [ -0.05, 0.01, 0.001, 0.0,]\nrotation = [ 1.6, 0.9, -0.7,]\n\
+             translation = [ 0.5, 0.9, 4.1,]\nfisheye = false\n\n\
+             [cam_02]\nname = \"side\"\nsize = [ 1280.0, 720.0,]\n\
+             matrix = [ [ 900.0, 0.0, 640.0,], [ 0.0, 900.0, 360.0,], [ 0.0, 0.0, 1.0,],]\n\
+             distortions = [ 0.0, 0.0, 0.0, 0.0,]\nrotation = [ 0.0, 0.0, 0.0,]\n\
+             translation = [ 0.0, 0.0, 0.0,]\nfisheye = false\n\n[metadata]\nadjusted = false\nerror = 0.0\n",
+        );
+        let e = read(&p).unwrap_err().to_string();
+        assert!(e.contains("holds 2 cameras") && e.contains("cam_02 (side)"), "{e}");
+        let a = read_view(&p, Some("cam_01")).unwrap();
+        let k = a.intrinsics();
+        assert_eq!(
+            (k.fx(), k.fy(), k.cx(), k.cy(), k.width(), k.height()),
+            (1400.0, 1401.0, 960.0, 540.0, 1920, 1080)
+        );
+        assert_eq!(
+            *a.distortion(),
+            Distortion::BrownConrady { radial: [-0.05, 0.01, 0.0], tangential: [0.001, 0.0] }
+        );
+        let b = read_view(&p, Some("side")).unwrap();
+        assert_eq!(b.intrinsics().width(), 1280);
+        assert_eq!(*b.distortion(), Distortion::None);
+        let e = read_view(&p, Some("cam_09")).unwrap_err().to_string();
+        assert!(e.contains("Calib.toml") && e.contains("no such camera"), "{e}");
+        // A bad section names the file and the section.
+        let bad = tmp(
+            "bad.toml",
+            "[c]\nsize = [100.0, 100.0]\nmatrix = [[5.0, 0, 50], [0, 5, 50], [0, 0, 1]]\ndistortions = [0, 0, 0, 0]\n",
+        );
+        let e = read(&bad).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("[c]") && e.contains("fx = 5"), "{e}");
     }
 
     #[test]

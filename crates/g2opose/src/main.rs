@@ -81,9 +81,15 @@ struct LiftArgs {
     /// detection on its own, from default proportions. Sparse image ids imply it.
     #[arg(long)]
     images: bool,
-    /// The camera (RON, or JSON by extension): fx, fy, cx, cy, width, height, distortion.
+    /// The camera (RON, or JSON by extension): fx, fy, cx, cy, width, height,
+    /// distortion; or an OpenCV/Pose2Sim calibration `.toml` (with `--view` when
+    /// it holds several cameras).
     #[arg(long, short)]
     camera: Option<PathBuf>,
+    /// The camera of a calibration `.toml` to lift through: its section name
+    /// (`cam_01`) or its `name`.
+    #[arg(long, requires = "camera")]
+    view: Option<String>,
     /// The image size, WIDTHxHEIGHT: for a default camera (60 degree field of view)
     /// and for normalized MediaPipe landmarks.
     #[arg(long, value_parser = camera_file::parse_image_size)]
@@ -271,7 +277,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         input.fps = a.fps;
     }
     let camera = match (&a.camera, &input.camera, a.image_size.or(input.image_size)) {
-        (Some(path), _, _) => camera_file::read(path)?,
+        (Some(path), _, _) => camera_file::read_view(path, a.view.as_deref())?,
         (None, Some(c), _) => *c,
         (None, None, Some((w, h))) => {
             let c = camera_file::default_for(w, h)?;
@@ -331,7 +337,7 @@ fn run_stream(
         return Err(Error::Usage("--warmup must be at least 1 frame".into()));
     }
     let camera = match (&a.camera, a.image_size) {
-        (Some(path), _) => camera_file::read(path)?,
+        (Some(path), _) => camera_file::read_view(path, a.view.as_deref())?,
         (None, Some((w, h))) => {
             let c = camera_file::default_for(w, h)?;
             note(

@@ -1228,3 +1228,44 @@ fn still_images_are_lifted_each_on_its_own() {
     assert!(!log.contains("still images"), "{log}");
     check_lifted(&v, 7);
 }
+
+/// A Pose2Sim / OpenCV calibration file with two cameras: `--view` picks one,
+/// and lifting through it is lifting through the same intrinsics in RON.
+#[test]
+fn a_calibration_toml_view_lifts_like_the_same_camera_in_ron() {
+    let dir = scratch("toml");
+    let input = dir.join("openpose");
+    std::fs::create_dir_all(&input).unwrap();
+    for (i, p) in poses(30).iter().enumerate() {
+        let people = json!([{"pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, p))}]);
+        write(&input.join(format!("v_{i:012}_keypoints.json")), &json!({"people": people}));
+    }
+    let toml = dir.join("Calib.toml");
+    std::fs::write(
+        &toml,
+        "[cam_01]\nname = \"front\"\nsize = [ 1920.0, 1080.0,]\n\
+         matrix = [ [ 1400.0, 0.0, 960.0,], [ 0.0, 1400.0, 540.0,], [ 0.0, 0.0, 1.0,],]\n\
+         distortions = [ 0.0, 0.0, 0.0, 0.0,]\nrotation = [ 0.1, 0.2, 0.3,]\n\
+         translation = [ 1.0, 0.0, 4.0,]\nfisheye = false\n\n\
+         [cam_02]\nname = \"side\"\nsize = [ 1000.0, 1000.0,]\n\
+         matrix = [ [ 1145.0, 0.0, 512.0,], [ 0.0, 1144.0, 515.0,], [ 0.0, 0.0, 1.0,],]\n\
+         distortions = [ 0.0, 0.0, 0.0, 0.0,]\nrotation = [ 0.0, 1.57, 0.0,]\n\
+         translation = [ 0.0, 0.0, 5.0,]\nfisheye = false\n\n[metadata]\nadjusted = false\nerror = 0.0\n",
+    )
+    .unwrap();
+    let ron = dir.join("camera.ron");
+    std::fs::write(&ron, CAMERA_RON).unwrap();
+    let (a, b) = (dir.join("ron.json"), dir.join("toml.json"));
+    let o = run(&strs(&lift_args(&input, &ron, &a, &[])));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&strs(&lift_args(&input, &toml, &b, &["--view", "side"])));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (read_json(&a), read_json(&b));
+    for f in [0, 15, 29] {
+        assert_eq!(joints_of(&a, f), joints_of(&b, f), "frame {f}");
+    }
+    // Without --view the file's cameras are listed.
+    let out = dir.join("never.json");
+    let args = lift_args(&input, &toml, &out, &[]);
+    rejects(&strs(&args), &out, "holds 2 cameras (cam_01 (front), cam_02 (side)); give --view", 1);
+}
