@@ -251,30 +251,16 @@ pub fn read_stdin(o: &ReadOptions) -> Result<Input, Error> {
 /// JSON Lines read whole (for outputs other than a stream): each line one frame
 /// in any per-frame shape [`parse_line`] accepts.
 fn read_json_lines(path: &Path, text: &str, o: &ReadOptions) -> Result<Input, Error> {
-    let mut layout = None;
+    let mut lines = JsonLines::new(o.layout);
     let mut frames = Vec::new();
     for (n, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let what = format!("line {}", n + 1);
-        let v: Value = serde_json::from_str(line)
-            .map_err(|e| Error::input(path, format!("{what}: invalid JSON: {e}")))?;
-        let frame = parse_line(path, &what, &v, o.layout)?;
-        if let Some((l, _)) = &frame
-            && *layout.get_or_insert(*l) != *l
-        {
-            return Err(Error::input(
-                path,
-                format!("{what}: {} keypoints, unlike the lines before it", l.name()),
-            ));
-        }
-        frames.push(frame.map(|(_, k)| k));
+        let Some(frame) = lines.frame(path, n + 1, line)? else { continue };
+        frames.push(frame);
         if frames.len() > MAX_FRAMES {
             return Err(Error::input(path, format!("more than {MAX_FRAMES} frames")));
         }
     }
-    let layout = layout.ok_or_else(|| Error::input(path, "no person on any line"))?;
+    let layout = lines.layout.ok_or_else(|| Error::input(path, "no person on any line"))?;
     if layout == Layout::MediaPipe33 {
         return mediapipe_input(path, frames, o.image_size, Vec::new());
     }
@@ -287,6 +273,54 @@ fn read_json_lines(path: &Path, text: &str, o: &ReadOptions) -> Result<Input, Er
         Format::Coco
     };
     Raw { layout, frames }.into_input(path, format, Vec::new())
+}
+
+/// JSON Lines, one line at a time ([`parse_line`] on each), holding the layout
+/// the same from line to line.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct JsonLines {
+    /// The layout of the lines so far (`None` until a line shows a person).
+    pub layout: Option<Layout>,
+    forced: Option<Layout>,
+}
+
+impl JsonLines {
+    /// A reader whose lines are in `forced` (`--layout`), or in the layout their
+    /// shape and count imply.
+    pub fn new(forced: Option<Layout>) -> Self {
+        Self { layout: None, forced }
+    }
+
+    /// Line `number` (1-based): `None` for a blank line, else its frame, `None`
+    /// inside when nobody was seen.
+    ///
+    /// # Errors
+    ///
+    /// Invalid JSON, a line that is not a frame, or a layout unlike the lines
+    /// before it, naming the line.
+    pub fn frame(
+        &mut self,
+        path: &Path,
+        number: usize,
+        text: &str,
+    ) -> Result<Option<Option<Vec<RawKeypoint>>>, Error> {
+        if text.trim().is_empty() {
+            return Ok(None);
+        }
+        let what = format!("line {number}");
+        let v: Value = serde_json::from_str(text)
+            .map_err(|e| Error::input(path, format!("{what}: invalid JSON: {e}")))?;
+        let frame = parse_line(path, &what, &v, self.forced)?;
+        if let Some((l, _)) = &frame
+            && *self.layout.get_or_insert(*l) != *l
+        {
+            return Err(Error::input(
+                path,
+                format!("{what}: {} keypoints, unlike the lines before it", l.name()),
+            ));
+        }
+        Ok(Some(frame.map(|(_, k)| k)))
+    }
 }
 
 /// Reads a parsed document in `format`, or the guessed one (noted).
@@ -828,18 +862,23 @@ pub fn mediapipe_frame(
     Ok(Some(k))
 }
 
+/// Whether MediaPipe coordinates are normalized: every present one lies in
+/// `[-1, 2]` (MediaPipe's own output is [0, 1] with small overshoots; a real
+/// image never has every pixel coordinate below 2).
+pub fn are_normalized<'a>(keypoints: impl IntoIterator<Item = &'a RawKeypoint>) -> bool {
+    keypoints
+        .into_iter()
+        .filter(|k| k.confidence > 0.0)
+        .all(|k| (-1.0..=2.0).contains(&k.x) && (-1.0..=2.0).contains(&k.y))
+}
+
 fn mediapipe_input(
     path: &Path,
     mut frames: Vec<Option<Vec<RawKeypoint>>>,
     size: Option<(u32, u32)>,
     names: Vec<String>,
 ) -> Result<Input, Error> {
-    let normalized = frames
-        .iter()
-        .flatten()
-        .flatten()
-        .filter(|k| k.confidence > 0.0)
-        .all(|k| (-1.0..=2.0).contains(&k.x) && (-1.0..=2.0).contains(&k.y));
+    let normalized = are_normalized(frames.iter().flatten().flatten());
     let mut notes = Vec::new();
     if normalized {
         let (w, h) = size.ok_or_else(|| {

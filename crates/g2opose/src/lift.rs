@@ -114,8 +114,35 @@ pub(crate) struct FrameDiagnostics {
     pub(crate) iterations: [usize; 2],
 }
 
+impl LiftedFrame {
+    /// The output frame of a lifted one: its input keypoints (`raw`, as read,
+    /// before undistortion) and its joints scaled by `scale` about the camera.
+    pub(crate) fn new(
+        index: usize,
+        name: Option<String>,
+        lifted: &pipeline::Frame,
+        raw: &Pose2,
+        scale: f64,
+    ) -> Self {
+        Self {
+            index,
+            name,
+            gap: lifted.diagnostics.gap,
+            joints_m: lifted
+                .pose
+                .map(|p| p.positions_m.iter().map(|q| (q.coords * scale).into()).collect()),
+            keypoints_px: raw
+                .joints
+                .iter()
+                .map(|k| k.map(|k| [k.pixel().x, k.pixel().y, k.confidence()]))
+                .collect(),
+            diagnostics: FrameDiagnostics::of(&lifted.diagnostics),
+        }
+    }
+}
+
 impl FrameDiagnostics {
-    pub(crate) fn of(d: &Diagnostics) -> Self {
+    fn of(d: &Diagnostics) -> Self {
         let c = &d.corrections;
         let corrections = [
             ("left_leg", c.left_leg),
@@ -186,6 +213,61 @@ pub(crate) struct Options {
     pub(crate) progress: bool,
 }
 
+/// `frame` with its keypoints undistorted through `camera`, and how many were
+/// dropped for lying outside the lens model's invertible region.
+pub(crate) fn undistorted(camera: &Camera, frame: &Pose2) -> (Pose2, usize) {
+    let mut out = *frame;
+    let mut dropped = 0;
+    if *camera.distortion() != camera::Distortion::None {
+        for k in out.joints.iter_mut() {
+            if let Some(kp) = k {
+                *k = camera
+                    .undistort_pixel(&kp.pixel())
+                    .ok()
+                    .and_then(|p| Keypoint::new(p, kp.confidence()));
+                dropped += usize::from(k.is_none());
+            }
+        }
+    }
+    (out, dropped)
+}
+
+/// Step 1 over `frames` (undistorted): the proportions and the spine length at
+/// the supposed depth. Still images, and fewer than [`MIN_STEP1_FRAMES`] frames
+/// with a person, get [`pipeline::default_proportions`] (noted for the latter).
+pub(crate) fn step1(
+    path: &Path,
+    frames: &[Pose2],
+    pinhole: &Camera,
+    params: &Params,
+    stills: bool,
+    note: &mut dyn FnMut(String),
+) -> Result<([f64; NUM_BONES], f64), Error> {
+    let usable = frames.iter().filter(|f| f.detected() >= params.min_joints).count();
+    if usable == 0 {
+        return Err(Error::input(
+            path,
+            format!("no frame has the {} joints needed to lift", params.min_joints),
+        ));
+    }
+    let bad = |e: pipeline::Error| Error::input(path, e.to_string());
+    // Step 1 needs a clip: one image, or a few frames, cannot give proportions.
+    let proportions = if stills || usable < MIN_STEP1_FRAMES {
+        if !stills {
+            note(format!(
+                "only {usable} frame(s) with a person, under the {MIN_STEP1_FRAMES} Step 1 needs: default human proportions (Winter's table; docs/cli.md)"
+            ));
+        }
+        pipeline::default_proportions(HeadPoint::Face)
+    } else {
+        recover_proportions(&[[frames]], params).map_err(bad)?
+    };
+    let spine =
+        spine_length_at_depth(frames, pinhole, params.supposed_depth_m, params.spine_quantile)
+            .map_err(bad)?;
+    Ok((proportions, spine))
+}
+
 /// Lifts `input` through `camera`.
 ///
 /// Distorted pixels are undistorted first and lifted through the pinhole; a
@@ -203,18 +285,8 @@ pub(crate) fn lift(
         .frames
         .iter()
         .map(|f| {
-            let mut out = *f;
-            if *camera.distortion() != camera::Distortion::None {
-                for k in out.joints.iter_mut() {
-                    if let Some(kp) = k {
-                        *k = camera
-                            .undistort_pixel(&kp.pixel())
-                            .ok()
-                            .and_then(|p| Keypoint::new(p, kp.confidence()));
-                        dropped += usize::from(k.is_none());
-                    }
-                }
-            }
+            let (out, n) = undistorted(camera, f);
+            dropped += n;
             out
         })
         .collect();
@@ -224,28 +296,8 @@ pub(crate) fn lift(
         ));
     }
     let params = &options.params;
-    let usable = frames.iter().filter(|f| f.detected() >= params.min_joints).count();
-    if usable == 0 {
-        return Err(Error::input(
-            &input.path,
-            format!("no frame has the {} joints needed to lift", params.min_joints),
-        ));
-    }
-    let bad = |e: pipeline::Error| Error::input(&input.path, e.to_string());
-    // Step 1 needs a clip: one image, or a few frames, cannot give proportions.
-    let proportions = if input.stills || usable < MIN_STEP1_FRAMES {
-        if !input.stills {
-            notes.push(format!(
-                "only {usable} frame(s) with a person, under the {MIN_STEP1_FRAMES} Step 1 needs: default human proportions (Winter's table; docs/cli.md)"
-            ));
-        }
-        pipeline::default_proportions(HeadPoint::Face)
-    } else {
-        recover_proportions(&[[frames.as_slice()]], params).map_err(bad)?
-    };
-    let spine =
-        spine_length_at_depth(&frames, &pinhole, params.supposed_depth_m, params.spine_quantile)
-            .map_err(bad)?;
+    let (proportions, spine) =
+        step1(&input.path, &frames, &pinhole, params, input.stills, &mut |n| notes.push(n))?;
     let lengths = bone_lengths(&proportions, spine);
     let new_lifter = |lengths| {
         Lifter::new(pinhole, lengths, params.clone())
@@ -322,19 +374,8 @@ pub(crate) fn lift(
         .iter()
         .zip(&input.frames)
         .enumerate()
-        .map(|(index, (f, raw))| LiftedFrame {
-            index,
-            name: input.frame_names.get(index).cloned(),
-            gap: f.diagnostics.gap,
-            joints_m: f
-                .pose
-                .map(|p| p.positions_m.iter().map(|q| (q.coords * k_of(index)).into()).collect()),
-            keypoints_px: raw
-                .joints
-                .iter()
-                .map(|k| k.map(|k| [k.pixel().x, k.pixel().y, k.confidence()]))
-                .collect(),
-            diagnostics: FrameDiagnostics::of(&f.diagnostics),
+        .map(|(index, (f, raw))| {
+            LiftedFrame::new(index, input.frame_names.get(index).cloned(), f, raw, k_of(index))
         })
         .collect();
     Ok(Lifted {

@@ -12,15 +12,15 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 
 use camera::Camera;
-use pipeline::{Lifter, Params, bone_lengths, lengths_for_height, recover_proportions};
-use serde_json::{Value, json};
-use skeleton::{HeadPoint, Joint, Keypoint, Layout, Pose2};
+use pipeline::{Lifter, Params, bone_lengths, lengths_for_height};
+use serde_json::json;
+use skeleton::{HeadPoint, Joint, Layout, Pose2};
 
 use formats::camera_file::CameraFile;
 use formats::keypoints::{self, MAX_PIXEL};
 
 use crate::error::Error;
-use crate::lift::{FrameDiagnostics, LiftedFrame};
+use crate::lift::{self, LiftedFrame};
 
 /// The format tag of the first line of a lifted stream.
 pub(crate) const STREAM_FORMAT: &str = "g2opose-lifted-jsonl-v1";
@@ -52,21 +52,12 @@ pub(crate) fn run(
 ) -> Result<usize, Error> {
     let path = Path::new("<stdin>");
     let pinhole = camera.without_distortion();
-    let mut layout: Option<Layout> = None;
+    let mut lines_read = keypoints::JsonLines::new(o.layout);
     let mut held: Vec<(Pose2, Pose2)> = Vec::new();
     let mut people = 0usize;
     let mut lifter: Option<(Lifter, f64)> = None;
     let mut written = 0usize;
     let mut normalized_noted = false;
-    let write = |out: &mut dyn Write, v: &Value| -> Result<bool, Error> {
-        let line =
-            serde_json::to_string(v).map_err(|e| Error::Usage(format!("cannot serialize: {e}")))?;
-        match writeln!(out, "{line}").and_then(|()| out.flush()) {
-            Ok(()) => Ok(true),
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
-            Err(e) => Err(Error::Output { path: "<stdout>".into(), source: e }),
-        }
-    };
     let mut lines = reader.lines().enumerate();
     loop {
         let next = lines.next();
@@ -75,25 +66,10 @@ pub(crate) fn run(
             Some((n, line)) => {
                 let line = line.as_ref().map_err(|e| Error::input(path, e.to_string()))?;
                 let what = format!("line {}", n + 1);
-                if line.trim().is_empty() {
-                    continue;
-                }
-                let v: Value = serde_json::from_str(line)
-                    .map_err(|e| Error::input(path, format!("{what}: invalid JSON: {e}")))?;
-                let parsed = keypoints::parse_line(path, &what, &v, o.layout)?;
+                let Some(parsed) = lines_read.frame(path, n + 1, line)? else { continue };
                 let mut raw = Pose2::default();
-                if let Some((l, mut k)) = parsed {
-                    if *layout.get_or_insert(l) != l {
-                        return Err(Error::input(
-                            path,
-                            format!("{what}: {} keypoints, unlike the lines before it", l.name()),
-                        ));
-                    }
-                    if l == Layout::MediaPipe33
-                        && k.iter()
-                            .filter(|k| k.confidence > 0.0)
-                            .all(|k| (-1.0..=2.0).contains(&k.x) && (-1.0..=2.0).contains(&k.y))
-                    {
+                if let (Some(l), Some(mut k)) = (lines_read.layout, parsed) {
+                    if l == Layout::MediaPipe33 && keypoints::are_normalized(&k) {
                         let (w, h) = o.image_size.ok_or_else(|| {
                             Error::input(
                                 path,
@@ -127,20 +103,7 @@ pub(crate) fn run(
             }
         };
         // Undistorted copy for the lifter; the raw one goes to the output.
-        let undistorted = frame.map(|raw| {
-            let mut f = raw;
-            if *camera.distortion() != camera::Distortion::None {
-                for k in f.joints.iter_mut() {
-                    if let Some(kp) = *k {
-                        *k = camera
-                            .undistort_pixel(&kp.pixel())
-                            .ok()
-                            .and_then(|p| Keypoint::new(p, kp.confidence()));
-                    }
-                }
-            }
-            (f, raw)
-        });
+        let undistorted = frame.map(|raw| (lift::undistorted(camera, &raw).0, raw));
         if lifter.is_none() {
             if let Some(pair) = undistorted {
                 people += usize::from(pair.0.detected() >= o.params.min_joints);
@@ -160,23 +123,8 @@ pub(crate) fn run(
             }
             // Step 1 over the held frames, then the header line.
             let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
-            let bad = |e: pipeline::Error| Error::input(path, e.to_string());
-            let proportions = if people < crate::lift::MIN_STEP1_FRAMES {
-                note(format!(
-                    "only {people} frame(s) with a person before lifting, under the {} Step 1 needs: default human proportions",
-                    crate::lift::MIN_STEP1_FRAMES
-                ));
-                pipeline::default_proportions(HeadPoint::Face)
-            } else {
-                recover_proportions(&[[frames.as_slice()]], &o.params).map_err(bad)?
-            };
-            let spine = pipeline::spine_length_at_depth(
-                &frames,
-                &pinhole,
-                o.params.supposed_depth_m,
-                o.params.spine_quantile,
-            )
-            .map_err(bad)?;
+            let (proportions, spine) =
+                lift::step1(path, &frames, &pinhole, &o.params, false, &mut *note)?;
             let lengths = bone_lengths(&proportions, spine);
             let k = o.height_m.map_or(1.0, |h| lengths_for_height(&proportions, h)[0] / lengths[0]);
             let l = Lifter::new(pinhole, lengths, o.params.clone())
@@ -191,35 +139,32 @@ pub(crate) fn run(
                 "coordinate_frame": "camera: x right, y down, z forward (depth), origin at the camera centre",
                 "scale": scale,
                 "camera": CameraFile::of(camera),
-                "layout": layout.map(Layout::name),
+                "layout": lines_read.layout.map(Layout::name),
                 "joints": Joint::ALL.iter().map(|j| j.name()).collect::<Vec<_>>(),
                 "parents": Joint::ALL.iter().map(|j| j.parent().map(Joint::index)).collect::<Vec<_>>(),
                 "bone_lengths_m": lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
                 "warmup_frames": held.len(),
             });
-            if !write(&mut out, &header)? {
+            if !write_line(&mut out, &header)? {
                 return Ok(written);
             }
             note(format!(
                 "Step 1 from the first {} frame(s) ({people} with a person); lifting on arrival from here",
                 held.len()
             ));
-            lifter = Some((l, k));
+            let mut l = l;
             for (f, raw) in std::mem::take(&mut held) {
-                let (l, k) = lifter
-                    .as_mut()
-                    .map(|(l, k)| (l, *k))
-                    .ok_or_else(|| Error::Usage("no lifter".into()))?;
-                if !lift_and_write(l, k, written, &f, &raw, &mut out, &write)? {
+                if !lift_and_write(&mut l, k, written, &f, &raw, &mut out)? {
                     return Ok(written);
                 }
                 written += 1;
             }
+            lifter = Some((l, k));
             continue;
         }
         let Some((f, raw)) = undistorted else { break };
         if let Some((l, k)) = lifter.as_mut() {
-            if !lift_and_write(l, *k, written, &f, &raw, &mut out, &write)? {
+            if !lift_and_write(l, *k, written, &f, &raw, &mut out)? {
                 return Ok(written);
             }
             written += 1;
@@ -236,26 +181,21 @@ fn lift_and_write(
     frame: &Pose2,
     raw: &Pose2,
     out: &mut dyn Write,
-    write: &dyn Fn(&mut dyn Write, &Value) -> Result<bool, Error>,
 ) -> Result<bool, Error> {
     let lifted = lifter
         .lift(frame)
         .map_err(|e| Error::input(Path::new("<stdin>"), format!("frame {index}: {e}")))?;
-    let line = LiftedFrame {
-        index,
-        name: None,
-        gap: lifted.diagnostics.gap,
-        joints_m: lifted
-            .pose
-            .map(|p| p.positions_m.iter().map(|q| (q.coords * scale).into()).collect()),
-        keypoints_px: raw
-            .joints
-            .iter()
-            .map(|k| k.map(|k| [k.pixel().x, k.pixel().y, k.confidence()]))
-            .collect(),
-        diagnostics: FrameDiagnostics::of(&lifted.diagnostics),
-    };
-    let v =
-        serde_json::to_value(&line).map_err(|e| Error::Usage(format!("cannot serialize: {e}")))?;
-    write(out, &v)
+    write_line(out, &LiftedFrame::new(index, None, &lifted, raw, scale))
+}
+
+/// Writes `value` as one JSON line and flushes; `false` when the reader went
+/// away (a closed pipe ends the stream quietly).
+fn write_line(out: &mut dyn Write, value: &impl serde::Serialize) -> Result<bool, Error> {
+    let line =
+        serde_json::to_string(value).map_err(|e| Error::Usage(format!("cannot serialize: {e}")))?;
+    match writeln!(out, "{line}").and_then(|()| out.flush()) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(Error::Output { path: "<stdout>".into(), source: e }),
+    }
 }
