@@ -54,6 +54,10 @@ struct Options {
     ablation: bool,
     depth_range: bool,
     initial_depth: bool,
+    /// `--prior`: `Some(true)` gives each subject the others' mean true
+    /// proportions as `Params::proportion_prior`, `Some(false)` none; `None`:
+    /// the default, on for motion-capture 2D outside `--mode paper`.
+    prior: Option<bool>,
 }
 
 const PAPER_ACTIONS: [&str; 6] =
@@ -78,6 +82,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         ablation: false,
         depth_range: false,
         initial_depth: false,
+        prior: None,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -120,6 +125,11 @@ fn parse(args: &[String]) -> Result<Options, String> {
                 let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
                 o.params = Params::from_ron(&text).map_err(|e| format!("{path}: {e}"))?;
             }
+            "--prior" => match value()?.as_str() {
+                "others" => o.prior = Some(true),
+                "off" => o.prior = Some(false),
+                other => return Err(format!("--prior {other}: expected others or off")),
+            },
             "--quick" => o.quick = true,
             "--per-clip" => o.per_clip = true,
             "--lag" => {
@@ -251,9 +261,33 @@ struct View {
 /// A subject's views, grouped by sequence for Step 1.
 struct SubjectData {
     name: String,
+    /// The mean true proportions of every other subject of the dataset.
+    prior: Option<[f64; 14]>,
     views: Vec<View>,
     /// Per sequence, the indices of its views.
     sequences: Vec<Vec<usize>>,
+}
+
+/// Every subject's true bone proportions (spine 1), from the first frame of its
+/// first sequence: Human3.6M's skeleton keeps its lengths, so one frame gives
+/// them. Subjects without a readable sequence are left out.
+fn true_proportions(data: &Dataset, head: HeadPoint) -> Result<Vec<(String, [f64; 14])>, String> {
+    let mut out = Vec::new();
+    for subject in data.subjects() {
+        let (Some(entry), Some(cam)) = (
+            data.sequences.iter().find(|e| e.subject == subject),
+            data.cameras(&subject).map_err(|e| e.to_string())?.into_iter().next(),
+        ) else {
+            continue;
+        };
+        let seq = data.load_sequence(entry).map_err(|e| e.to_string())?;
+        let Some(first) = seq.frames_mm.first() else { continue };
+        let joints = model_in_camera_mm(first, &cam, head);
+        if let Ok(p) = skeleton::proportions(&skeleton::bone_lengths(&joints)) {
+            out.push((subject, p));
+        }
+    }
+    Ok(out)
 }
 
 /// Reads every selected sequence and makes its 2D inputs, once.
@@ -263,10 +297,17 @@ fn load(
     subjects: &[String],
     head: HeadPoint,
 ) -> Result<Vec<SubjectData>, String> {
+    let truth = true_proportions(data, head)?;
     let mut out = Vec::new();
     for subject in subjects {
         let cameras = data.cameras(subject).map_err(|e| e.to_string())?;
-        let mut s = SubjectData { name: subject.clone(), views: Vec::new(), sequences: Vec::new() };
+        let others: Vec<&[f64; 14]> =
+            truth.iter().filter(|(n, _)| n != subject).map(|(_, p)| p).collect();
+        let prior = (!others.is_empty()).then(|| {
+            std::array::from_fn(|i| others.iter().map(|p| p[i]).sum::<f64>() / others.len() as f64)
+        });
+        let mut s =
+            SubjectData { name: subject.clone(), prior, views: Vec::new(), sequences: Vec::new() };
         for entry in
             data.sequences.iter().filter(|e| &e.subject == subject && o.actions.contains(&e.action))
         {
@@ -515,6 +556,9 @@ fn evaluate(
     use rayon::prelude::*;
     let mut sc = Scores::default();
     for s in loaded {
+        // A prior in `params` stands for "the other subjects' mean" (`--prior`).
+        let params =
+            &Params { proportion_prior: params.proportion_prior.and(s.prior), ..params.clone() };
         let actions_2d: Vec<Vec<&[Pose2]>> = s
             .sequences
             .iter()
@@ -567,13 +611,6 @@ fn evaluate(
                     // Diagnostic: the true lengths, scaled to the supposed depth.
                     return Ok(skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale));
                 }
-                let spine = pipeline::spine_length_at_depth(
-                    &v.inputs,
-                    &v.camera,
-                    params.supposed_depth_m,
-                    params.spine_quantile,
-                )
-                .map_err(|e| e.to_string())?;
                 // Per clip, as the command line does: Step 1 from this view alone.
                 let props = if o.per_clip {
                     pipeline::recover_proportions(&[[v.inputs.as_slice()]], params)
@@ -581,6 +618,13 @@ fn evaluate(
                 } else {
                     props
                 };
+                let spine = pipeline::spine_length_at_depth(
+                    &v.inputs,
+                    &v.camera,
+                    params.supposed_depth_m,
+                    params.spine_quantile,
+                )
+                .map_err(|e| e.to_string())?;
                 let est = pipeline::bone_lengths(&props, spine);
                 if o.print_lengths && pass == Pass::Timed {
                     let gt = skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale);
@@ -868,10 +912,11 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 5] = [
+    let beyond: [(&'static str, TakeFromBase); 6] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
+        ("+prior", |p, b| p.proportion_prior = b.proportion_prior),
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
         ("+smooth", |p, b| p.clip_smoothing_s = b.clip_smoothing_s),
     ];
@@ -909,6 +954,23 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
         o.params.corrections.head_front = false;
     }
     let loaded = load(&data, &o, &subjects, head)?;
+    // The prior stands for each subject's "other subjects' mean": on by
+    // default for motion-capture 2D, whose convention the prior shares; off for
+    // the detections and the paper's algorithm (docs/pipeline.md).
+    let paper_mode = o.params == Params::paper();
+    if o.prior.unwrap_or(o.input != Input::Sh && !paper_mode) {
+        let priors: Vec<[f64; 14]> = loaded.iter().filter_map(|s| s.prior).collect();
+        if priors.is_empty() {
+            eprintln!("--prior others: no other subject in {}: no prior", o.data.display());
+        } else {
+            // Shown in the report's parameters: the mean of the subjects' priors.
+            o.params.proportion_prior = Some(std::array::from_fn(|i| {
+                priors.iter().map(|p| p[i]).sum::<f64>() / priors.len() as f64
+            }));
+        }
+    } else {
+        o.params.proportion_prior = None;
+    }
     let views: usize = loaded.iter().map(|s| s.views.len()).sum();
     if views == 0 {
         return Err(format!(
@@ -1169,6 +1231,9 @@ mod tests {
             Params::streaming()
         );
         assert!(parse(&args(&["--data", "x", "--figures"])).is_err());
+        assert_eq!(parse(&args(&["--data", "x", "--prior", "off"])).unwrap().prior, Some(false));
+        assert_eq!(parse(&args(&["--data", "x", "--prior", "others"])).unwrap().prior, Some(true));
+        assert!(parse(&args(&["--data", "x", "--prior", "winter"])).is_err());
         assert!(parse(&args(&["--quick"])).is_err());
         assert!(parse(&args(&["--data", "x", "--input", "noise:-1"])).is_err());
     }

@@ -229,6 +229,12 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
             let _ = writeln!(out, "![initial depth]({p})\n");
         }
     }
+    if s.params.proportion_prior.is_some() {
+        let _ = writeln!(
+            out,
+            "Proportion prior (`--prior others`): each subject's Step 1 may only exceed the mean of the other subjects' true proportions; the parameters below show the mean of those priors.\n"
+        );
+    }
     let _ = writeln!(
         out,
         "Joint mapping: {}. Parameters: `{}`.",

@@ -44,6 +44,19 @@ pub struct Params {
     /// Average each bone's proportion with its mirror (the human skeleton is
     /// symmetric). Default: true.
     pub symmetric_proportions: bool,
+    /// A population's bone proportions (spine 1, as [`crate::recover_proportions`]
+    /// returns them) that a one-view Step 1 may only exceed: each bone is the
+    /// larger of the two. 2D lengths only ever underestimate a bone, and one
+    /// clip seen from one side underestimates its widths and legs by 5-35 %
+    /// (docs/pipeline.md). With several views of an action some view sees each
+    /// bone nearly side-on, and the prior is not applied: there it measured
+    /// worse for some subjects. Not in the paper. Only for 2D in the prior's
+    /// own keypoint convention: a detector's keypoints are not a
+    /// motion-capture skeleton's joint centres, and on the Stacked Hourglass
+    /// detections even the subject's own true proportions measured worse than
+    /// Step 1. `cargo xtask eval` gives each subject the mean of the other
+    /// subjects' true proportions. Default: `None`.
+    pub proportion_prior: Option<[f64; skeleton::NUM_BONES]>,
     /// Raise limb proportions to anthropometric lower bounds (Winter's segment
     /// lengths with a margin; not in the paper): a clip that never shows a limb
     /// side-on foreshortens it in every frame (docs/pipeline.md). Default: on.
@@ -168,6 +181,7 @@ impl Default for Params {
             proportion_ratio_of_maxima: true,
             symmetric_proportions: true,
             proportion_bounds: true,
+            proportion_prior: None,
             exact_bone_lengths: true,
             clip_smoothing_s: 0.2,
             proportion_quantile: 0.8,
@@ -233,6 +247,7 @@ impl Params {
         p.corrections.head_front = false;
         p.corrections.ankle_deeper = false;
         p.proportion_bounds = false;
+        p.proportion_prior = None;
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
         p
@@ -265,6 +280,11 @@ impl Params {
             && !(0.0..=1.0).contains(&q)
         {
             return bad("spine_quantile", "must be between 0 and 1");
+        }
+        if let Some(prior) = &self.proportion_prior
+            && !prior.iter().all(|p| p.is_finite() && *p > 0.0)
+        {
+            return bad("proportion_prior", "every proportion must be a positive number");
         }
         if !(self.velocity_warm_start.is_finite()
             && (0.0..=2.0).contains(&self.velocity_warm_start))

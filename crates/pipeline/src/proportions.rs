@@ -18,7 +18,9 @@ use crate::params::Params;
 /// actions are averaged (Eq. 3), and actions whose proportions deviate from the
 /// average by more than `alpha` (summed absolute difference, Eq. 4) are dropped
 /// and the rest re-averaged. With `symmetric_proportions`, left and right bones
-/// share the mean of their two values. The spine (bone 0) is 1.
+/// share the mean of their two values. With `proportion_prior`, when no action
+/// is seen from more than one view, each bone is at least the prior's. The
+/// spine (bone 0) is 1.
 ///
 /// # Errors
 ///
@@ -29,15 +31,20 @@ where
     V: AsRef<[Pose2]>,
 {
     let mut per_action = Vec::new();
+    // Whether some action is seen from more than one view.
+    let mut several_views = false;
     for views in actions.iter().map(AsRef::as_ref) {
         let mut sum = [0.0f64; NUM_BONES];
         let mut count = [0usize; NUM_BONES];
+        let mut seen = 0;
         for frames in views.iter().map(AsRef::as_ref) {
             if let Some(s) = view_proportions(
                 frames,
                 params.proportion_ratio_of_maxima,
                 params.proportion_quantile,
             ) {
+                seen += 1;
+                several_views |= seen > 1;
                 for i in 0..NUM_BONES {
                     if let Some(v) = s[i] {
                         if params.proportion_view_max {
@@ -85,6 +92,11 @@ where
         let copy = s;
         for b in Bone::all() {
             s[b.index()] = 0.5 * (copy[b.index()] + copy[b.mirror().index()]);
+        }
+    }
+    if let Some(prior) = params.proportion_prior.as_ref().filter(|_| !several_views) {
+        for (v, p) in s.iter_mut().zip(prior) {
+            *v = v.max(*p);
         }
     }
     if params.proportion_bounds {

@@ -6,6 +6,7 @@ mod alloc;
 mod lifting;
 mod robustness;
 mod scene;
+mod step1;
 
 use camera::{Camera, Intrinsics};
 use skeleton::{Joint, Pose2, Pose3};
