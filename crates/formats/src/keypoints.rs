@@ -130,6 +130,22 @@ pub struct Input {
     pub notes: Vec<String>,
     /// The frames are unrelated still images, each to be lifted on its own.
     pub stills: bool,
+    /// Per frame, every person detected in it, for formats that can hold
+    /// several (OpenPose, COCO results); empty for the others, whose one person
+    /// is `frames`. `frames` holds the person the readers pick when one is
+    /// wanted (the highest confidence, or the longest `track_id`).
+    pub people: Vec<Vec<Person>>,
+}
+
+/// One detected person in one frame.
+#[derive(Clone, Debug)]
+pub struct Person {
+    /// The model's joints, pixels.
+    pub pose: Pose2,
+    /// The file's track id (COCO `track_id`, AlphaPose `idx`), if it gives one.
+    pub track: Option<i64>,
+    /// The detection's score: the file's, else the mean keypoint confidence.
+    pub score: f64,
 }
 
 /// Reads a file of at most `limit` bytes as text.
@@ -377,6 +393,35 @@ struct Raw {
     frames: Vec<Option<Vec<RawKeypoint>>>,
 }
 
+/// One raw detection of a frame that may show several people.
+struct RawPerson {
+    keypoints: Vec<RawKeypoint>,
+    track: Option<i64>,
+    score: f64,
+}
+
+/// Converts every frame's people to the model's joints.
+fn people_of(
+    path: &Path,
+    layout: Layout,
+    raw: Vec<Vec<RawPerson>>,
+) -> Result<Vec<Vec<Person>>, Error> {
+    raw.into_iter()
+        .enumerate()
+        .map(|(i, frame)| {
+            frame
+                .into_iter()
+                .map(|p| {
+                    let pose = layout
+                        .to_pose2(&p.keypoints, HeadPoint::Face)
+                        .map_err(|e| Error::input(path, format!("frame {i}: {e}")))?;
+                    Ok(Person { pose, track: p.track, score: p.score })
+                })
+                .collect()
+        })
+        .collect()
+}
+
 impl Raw {
     fn into_input(self, path: &Path, format: Format, names: Vec<String>) -> Result<Input, Error> {
         let frames = self
@@ -402,6 +447,7 @@ impl Raw {
             fps: None,
             notes: Vec::new(),
             stills: false,
+            people: Vec::new(),
         })
     }
 }
@@ -516,6 +562,7 @@ fn read_openpose_files(
     let mut crowded = 0;
     let mut warnings = Vec::new();
     let mut first_error = None;
+    let mut everyone = Vec::with_capacity(docs.len());
     for (file, doc) in docs {
         let frame = doc.and_then(|doc| {
             let people = doc
@@ -523,6 +570,7 @@ fn read_openpose_files(
                 .and_then(Value::as_array)
                 .ok_or_else(|| Error::input(&file, "no \"people\" list: not an OpenPose file"))?;
             let mut best: Option<(f64, Vec<RawKeypoint>)> = None;
+            let mut all = Vec::new();
             for (i, person) in people.iter().enumerate() {
                 let what = format!("person {i}");
                 let values =
@@ -546,22 +594,29 @@ fn read_openpose_files(
                     ));
                 }
                 let score: f64 = k.iter().map(|k| k.confidence).sum();
+                all.push(RawPerson {
+                    keypoints: k.clone(),
+                    track: None,
+                    score: score / k.len() as f64,
+                });
                 if best.as_ref().is_none_or(|(s, _)| score > *s) {
                     best = Some((score, k));
                 }
             }
-            Ok((people.len() > 1, best.map(|(_, k)| k)))
+            Ok((all, best.map(|(_, k)| k)))
         });
         match frame {
-            Ok((several, k)) => {
-                crowded += usize::from(several);
+            Ok((all, k)) => {
+                crowded += usize::from(all.len() > 1);
                 frames.push(k);
+                everyone.push(all);
             }
             Err(e) if !o.strict => {
                 warnings
                     .push(format!("warning: {e}; lifted as a gap (--strict makes it an error)"));
                 first_error.get_or_insert(e);
                 frames.push(None);
+                everyone.push(Vec::new());
             }
             Err(e) => return Err(e),
         }
@@ -581,6 +636,7 @@ fn read_openpose_files(
         None
     };
     let mut input = Raw { layout, frames }.into_input(path, Format::Openpose, names)?;
+    input.people = people_of(path, layout, everyone)?;
     input.notes = warnings;
     if let Some(m) = misplaced {
         input.notes.push(format!(
@@ -588,9 +644,7 @@ fn read_openpose_files(
         ));
     }
     if crowded > 0 {
-        input.notes.push(format!(
-            "{crowded} frame(s) show several people: took the one with the highest total confidence"
-        ));
+        input.notes.push(format!("{crowded} frame(s) show several people"));
     }
     Ok(input)
 }
@@ -716,10 +770,21 @@ fn read_coco(
     let mut crowded = 0;
     let mut frames = Vec::new();
     let mut names = Vec::new();
+    let mut everyone = Vec::new();
     for group in dets.chunk_by(|a, b| a.image == b.image) {
         if group.len() > 1 {
             crowded += 1;
         }
+        everyone.push(
+            group
+                .iter()
+                .map(|d| RawPerson {
+                    keypoints: d.keypoints.clone(),
+                    track: d.track,
+                    score: d.score,
+                })
+                .collect(),
+        );
         let best = group
             .iter()
             .filter(|d| track.is_none() || d.track == track)
@@ -727,15 +792,11 @@ fn read_coco(
         frames.push(best.map(|d| d.keypoints.clone()));
         names.push(group[0].image.clone());
     }
-    if let Some(t) = track {
-        let seen = frames.iter().filter(|f| f.is_some()).count();
-        notes.push(format!("followed track_id {t}, seen in {seen} of {} images", frames.len()));
-    } else if crowded > 0 {
-        notes.push(format!(
-            "{crowded} image(s) have several people: took the highest score in each"
-        ));
+    if crowded > 0 {
+        notes.push(format!("{crowded} image(s) show several people"));
     }
     let mut input = Raw { layout, frames }.into_input(path, Format::Coco, names)?;
+    input.people = people_of(path, layout, everyone)?;
     input.notes = notes;
     Ok(input)
 }

@@ -37,5 +37,6 @@ pub use crate::error::Error;
 
 pub mod camera_file;
 pub mod keypoints;
+pub mod track;
 
 mod error;

@@ -87,8 +87,7 @@ pub(crate) fn run(picture: &Path) -> Result<(), Error> {
     let camera = s.lifted.camera.to_camera(Path::new("fixtures/demo/keypoints.json"))?;
     let scene = render::frame_scene(
         &camera,
-        &middle.pose2(),
-        middle.pose().as_ref(),
+        &[(middle.pose2(), middle.pose())],
         &format!("g2opose demo, frame {}", middle.index),
     );
     output::write_atomic(picture, &render::encode(&scene, picture)?)?;

@@ -402,35 +402,3 @@ pub(crate) fn lift(
         frames: lifted_frames,
     })
 }
-
-impl Lifted {
-    /// Reads and checks a lifted file.
-    pub(crate) fn read(path: &Path) -> Result<(Lifted, Camera), Error> {
-        let text = formats::keypoints::read_capped(path, formats::keypoints::MAX_INPUT_BYTES)?;
-        let lifted: Lifted = serde_json::from_str(&text)
-            .map_err(|e| Error::input(path, format!("not a lifted file ({LIFTED_FORMAT}): {e}")))?;
-        if lifted.format != LIFTED_FORMAT {
-            return Err(Error::input(
-                path,
-                format!("format is {:?}, expected {LIFTED_FORMAT:?}", lifted.format),
-            ));
-        }
-        for f in &lifted.frames {
-            let finite = f.joints_m.iter().flatten().flatten().all(|v| v.is_finite());
-            if !finite
-                || f.joints_m.as_ref().is_some_and(|j| j.len() != NUM_JOINTS)
-                || f.keypoints_px.len() != NUM_JOINTS
-            {
-                return Err(Error::input(
-                    path,
-                    format!("frame {}: expected {NUM_JOINTS} finite joints", f.index),
-                ));
-            }
-        }
-        if lifted.bone_lengths_m.len() != NUM_BONES {
-            return Err(Error::input(path, format!("expected {NUM_BONES} bone lengths")));
-        }
-        let camera = lifted.camera.to_camera(path)?;
-        Ok((lifted, camera))
-    }
-}

@@ -8,6 +8,7 @@ mod demo;
 mod error;
 mod lift;
 mod output;
+mod people;
 mod render;
 mod stream;
 
@@ -107,6 +108,11 @@ struct LiftArgs {
     /// (the Head and ankle rules, the limb bounds); `default`: everything.
     #[arg(long, value_enum, conflicts_with = "params")]
     mode: Option<Mode>,
+    /// Who to lift when frames show several people: `all` (every track of at
+    /// least 20 frames), `largest` (the largest in the image), or a track id
+    /// (the file's `track_id`, else 0, 1, ... in order of appearance).
+    #[arg(long, value_parser = people::parse_who, default_value = "all")]
+    person: people::Who,
     /// The person's height in metres: sets the metric scale. Without it the Waist is
     /// placed about `supposed_depth_m` (5 m) from the camera.
     #[arg(long)]
@@ -299,29 +305,62 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         }
     };
     let options = lift::Options { params, height_m: a.height, progress: !a.quiet };
-    let mut notes = Vec::new();
-    let lifted = lift::lift(&input, &camera, &options, &mut notes)?;
-    for n in &notes {
-        note(a.quiet, n);
+    let (tracks, who) = people::choose(&input, a.person)?;
+    if let Some(n) = who {
+        note(a.quiet, &n);
     }
-    let gaps = lifted.frames.iter().filter(|f| f.gap).count();
-    let text = output::render(&lifted, kind)?;
+    let several = tracks.len() > 1;
+    let mut lifted = Vec::with_capacity(tracks.len());
+    for t in tracks {
+        let mut notes = Vec::new();
+        let one = formats::keypoints::Input { frames: t.frames, ..input.clone() };
+        lifted.push((t.id, lift::lift(&one, &camera, &options, &mut notes)?));
+        for n in &notes {
+            let who = if several { format!("person {}: ", t.id) } else { String::new() };
+            note(a.quiet, &format!("{who}{n}"));
+        }
+    }
+    let clip = people::LiftedClip::of(lifted);
+    let texts = output::render(&clip, kind)?;
     match &a.output {
-        Some(p) => output::write_atomic(p, text.as_bytes())?,
+        Some(p) => {
+            for (id, text) in &texts {
+                let path = id.map_or_else(|| p.clone(), |id| output::person_path(p, id));
+                output::write_atomic(&path, text.as_bytes())?;
+            }
+        }
+        None if texts.len() > 1 => {
+            return Err(Error::Usage(format!(
+                "{}: {} people: BVH holds one; give --output NAME.bvh (one file per person, NAME.pID.bvh) or --person ID",
+                a.input.display(),
+                texts.len()
+            )));
+        }
         None => {
             let mut out = std::io::stdout().lock();
             // A closed pipe (`| head`) is not an error worth a message.
-            let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+            for (_, text) in &texts {
+                let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+            }
         }
     }
+    let gaps: usize = clip.people.iter().map(|p| p.frames.iter().filter(|f| f.gap).count()).sum();
     note(
         a.quiet,
         &format!(
-            "lifted {} frames ({} gaps) at {:.0} frames/s{}",
-            lifted.frames.len(),
+            "lifted {} frames{} ({} gaps) at {:.0} frames/s{}",
+            clip.frames(),
+            if several { format!(" of {} people", clip.people.len()) } else { String::new() },
             gaps,
-            lifted.lifting_fps,
-            a.output.as_ref().map(|p| format!(" -> {}", p.display())).unwrap_or_default()
+            clip.lifting_fps,
+            match (&a.output, texts.len()) {
+                (Some(p), 1) => format!(" -> {}", p.display()),
+                (Some(p), n) => format!(
+                    " -> {n} files {}",
+                    output::person_path(p, 0).display().to_string().replace(".p0.", ".pID.")
+                ),
+                (None, _) => String::new(),
+            }
         ),
     );
     Ok(())
@@ -373,36 +412,44 @@ fn run_stream(
 fn run_render(a: &RenderArgs) -> Result<(), Error> {
     render::Picture::of(&a.output)?; // before the work
     output::refuse_overwriting_input(&a.output, &a.input)?;
-    let (lifted, camera) = lift::Lifted::read(&a.input)?;
-    let frames: Vec<&lift::LiftedFrame> = match (a.frame, a.every) {
+    let (clip, camera) = people::LiftedClip::read(&a.input)?;
+    let count = clip.frames();
+    let indices: Vec<usize> = match (a.frame, a.every) {
         (_, Some(0)) => return Err(Error::Usage("--every must be at least 1".into())),
-        (_, Some(k)) => lifted.frames.iter().step_by(k).collect(),
-        (Some(n), None) => vec![lifted.frames.get(n).ok_or_else(|| {
-            Error::Usage(format!(
-                "{}: --frame {n}: the file has {} frames",
-                a.input.display(),
-                lifted.frames.len()
-            ))
-        })?],
+        (_, Some(k)) => (0..count).step_by(k).collect(),
+        (Some(n), None) if n < count => vec![n],
+        (Some(n), None) => {
+            return Err(Error::Usage(format!(
+                "{}: --frame {n}: the file has {count} frames",
+                a.input.display()
+            )));
+        }
         (None, None) => vec![
-            lifted
-                .frames
-                .iter()
-                .find(|f| f.joints_m.is_some())
+            (0..count)
+                .find(|&i| clip.people.iter().any(|p| p.frames[i].joints_m.is_some()))
                 .ok_or_else(|| Error::input(&a.input, "no frame has a pose"))?,
         ],
     };
-    for f in &frames {
+    for &i in &indices {
+        let first = &clip.people[0].frames[i];
         let title = format!(
             "frame {}{}",
-            f.index,
-            f.name.as_ref().map(|n| format!(" ({n})")).unwrap_or_default()
+            first.index,
+            first.name.as_ref().map(|n| format!(" ({n})")).unwrap_or_default()
         );
-        let scene = render::frame_scene(&camera, &f.pose2(), f.pose().as_ref(), &title);
-        let path = if a.every.is_some() { numbered(&a.output, f.index) } else { a.output.clone() };
+        // Everyone seen in the frame.
+        let everyone: Vec<(skeleton::Pose2, Option<skeleton::Pose3>)> = clip
+            .people
+            .iter()
+            .map(|p| (p.frames[i].pose2(), p.frames[i].pose()))
+            .filter(|(k, p)| k.detected() > 0 || p.is_some())
+            .collect();
+        let scene = render::frame_scene(&camera, &everyone, &title);
+        let path =
+            if a.every.is_some() { numbered(&a.output, first.index) } else { a.output.clone() };
         output::write_atomic(&path, &render::encode(&scene, &path)?)?;
     }
-    eprintln!("g2opose: note: drew {} frame(s)", frames.len());
+    eprintln!("g2opose: note: drew {} frame(s)", indices.len());
     Ok(())
 }
 

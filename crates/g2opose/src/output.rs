@@ -11,18 +11,20 @@ use skeleton::{Joint, Pose3};
 
 use crate::error::Error;
 use crate::lift::Lifted;
+use crate::people::LiftedClip;
 
 /// An output format, chosen by the output file's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Kind {
-    /// The lifted file (`g2opose-lifted-v1`).
+    /// The lifted file of everyone (`g2opose-lifted-v2`).
     Json,
-    /// One row per frame and joint.
+    /// One row per person, frame and joint.
     Csv,
-    /// Biovision hierarchy with rotations.
+    /// Biovision hierarchy with rotations, one file per person.
     Bvh,
-    /// JSON Lines: the lifted file's fields without the frames as the first line
-    /// (`format: g2opose-lifted-jsonl-v1`), then one frame per line.
+    /// JSON Lines, per person: its lifted fields without the frames as a line
+    /// (`format: g2opose-lifted-jsonl-v1`, with `person`), then one frame per
+    /// line (with `person`).
     Jsonl,
 }
 
@@ -43,33 +45,57 @@ impl Kind {
     }
 }
 
-/// Renders `lifted` as `kind`.
-pub(crate) fn render(lifted: &Lifted, kind: Kind) -> Result<String, Error> {
+/// Renders `clip` as `kind`: one text, or for BVH of several people one text
+/// per person, each with its id.
+pub(crate) fn render(clip: &LiftedClip, kind: Kind) -> Result<Vec<(Option<i64>, String)>, Error> {
+    let one = |text| Ok(vec![(None, text)]);
     match kind {
-        Kind::Json => serde_json::to_string_pretty(lifted)
+        Kind::Json => one(serde_json::to_string_pretty(clip)
             .map(|mut s| {
                 s.push('\n');
                 s
             })
-            .map_err(|e| Error::Usage(format!("cannot serialize the result: {e}"))),
-        Kind::Csv => Ok(csv(lifted)),
-        Kind::Bvh => bvh(lifted),
-        Kind::Jsonl => jsonl(lifted),
+            .map_err(|e| Error::Usage(format!("cannot serialize the result: {e}")))?),
+        Kind::Csv => one(csv(clip)),
+        Kind::Bvh if clip.people.len() == 1 => one(bvh(&clip.person(0))?),
+        Kind::Bvh => (0..clip.people.len())
+            .map(|k| Ok((Some(clip.people[k].id), bvh(&clip.person(k))?)))
+            .collect(),
+        Kind::Jsonl => {
+            let mut out = String::new();
+            for k in 0..clip.people.len() {
+                out += &jsonl(&clip.person(k), clip.people[k].id)?;
+            }
+            one(out)
+        }
     }
 }
 
-/// A header line (the lifted file without its frames), then one line per frame.
-fn jsonl(lifted: &Lifted) -> Result<String, Error> {
+/// `dir/name.bvh` for person 3 is `dir/name.p3.bvh`.
+pub(crate) fn person_path(path: &Path, id: i64) -> PathBuf {
+    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let ext = path.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
+    path.with_file_name(format!("{stem}.p{id}.{ext}"))
+}
+
+/// A header line (the lifted file without its frames), then one line per
+/// frame, each with the person's id.
+fn jsonl(lifted: &Lifted, person: i64) -> Result<String, Error> {
     let bad = |e: serde_json::Error| Error::Usage(format!("cannot serialize the result: {e}"));
     let mut header = serde_json::to_value(lifted).map_err(bad)?;
     if let Some(map) = header.as_object_mut() {
         map.remove("frames");
         map.insert("format".into(), crate::stream::STREAM_FORMAT.into());
+        map.insert("person".into(), person.into());
     }
     let mut out = serde_json::to_string(&header).map_err(bad)?;
     out.push('\n');
     for f in &lifted.frames {
-        out += &serde_json::to_string(f).map_err(bad)?;
+        let mut line = serde_json::to_value(f).map_err(bad)?;
+        if let Some(map) = line.as_object_mut() {
+            map.insert("person".into(), person.into());
+        }
+        out += &serde_json::to_string(&line).map_err(bad)?;
         out.push('\n');
     }
     Ok(out)
@@ -131,13 +157,14 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     Ok(())
 }
 
-/// One row per frame and joint: `frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap`.
-/// Coordinates are empty for a gap and pixels empty for an undetected joint.
-fn csv(lifted: &Lifted) -> String {
-    let mut s = String::from("frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap\n");
-    for f in &lifted.frames {
-        for (j, name) in lifted.joints.iter().enumerate() {
-            let _ = write!(s, "{},{name},", f.index);
+/// One row per person, frame and joint:
+/// `person,frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap`. Coordinates are
+/// empty for a gap and pixels empty for an undetected joint.
+fn csv(clip: &LiftedClip) -> String {
+    let mut s = String::from("person,frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap\n");
+    for (f, person) in clip.people.iter().flat_map(|p| p.frames.iter().map(move |f| (f, p.id))) {
+        for (j, name) in clip.joints.iter().enumerate() {
+            let _ = write!(s, "{person},{},{name},", f.index);
             match &f.joints_m {
                 Some(p) => {
                     let _ = write!(s, "{:.6},{:.6},{:.6},", p[j][0], p[j][1], p[j][2]);

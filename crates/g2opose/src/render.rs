@@ -238,11 +238,11 @@ fn bounds(points: impl Iterator<Item = Point2<f64>>) -> Option<(Point2<f64>, Poi
     })
 }
 
-/// The three panels of one frame.
+/// The three panels of one frame, with everyone in it: each person's input
+/// keypoints and, where lifted, 3D pose.
 pub(crate) fn frame_scene(
     camera: &Camera,
-    keypoints: &Pose2,
-    pose: Option<&Pose3>,
+    people: &[(Pose2, Option<Pose3>)],
     title: &str,
 ) -> Scene {
     const SIZE: f64 = 400.0;
@@ -253,39 +253,56 @@ pub(crate) fn frame_scene(
         size: 16.0,
     });
     let top = 40.0;
-    let input: [Option<Point2<f64>>; 15] =
-        std::array::from_fn(|j| keypoints.joints[j].map(|k| k.pixel()));
-    let projected: [Option<Point2<f64>>; 15] =
-        std::array::from_fn(|j| pose.and_then(|p| camera.project(&p.positions_m[j])));
-    // Panels 1 and 2 share the image region around the person.
-    let region = bounds(input.iter().chain(&projected).flatten().copied()).unwrap_or((
-        Point2::origin(),
-        Point2::new(
-            f64::from(camera.intrinsics().width()),
-            f64::from(camera.intrinsics().height()),
-        ),
-    ));
+    type Joints2 = [Option<Point2<f64>>; 15];
+    let inputs: Vec<Joints2> = people
+        .iter()
+        .map(|(k, _)| std::array::from_fn(|j| k.joints[j].map(|k| k.pixel())))
+        .collect();
+    let projections: Vec<Joints2> = people
+        .iter()
+        .map(|(_, pose)| {
+            std::array::from_fn(|j| pose.and_then(|p| camera.project(&p.positions_m[j])))
+        })
+        .collect();
+    // Panels 1 and 2 share the image region around the people.
+    let region =
+        bounds(inputs.iter().chain(&projections).flatten().flatten().copied()).unwrap_or((
+            Point2::origin(),
+            Point2::new(
+                f64::from(camera.intrinsics().width()),
+                f64::from(camera.intrinsics().height()),
+            ),
+        ));
     let p1 = Panel::fit(Point2::new(10.0, top), SIZE, region.0, region.1);
     p1.frame(&mut scene, "2D keypoints (input)");
-    p1.skeleton(&mut scene, &input, None, 3.0);
+    for input in &inputs {
+        p1.skeleton(&mut scene, input, None, 3.0);
+    }
     let p2 = Panel::fit(Point2::new(20.0 + SIZE, top), SIZE, region.0, region.1);
     p2.frame(&mut scene, "3D seen from the camera");
-    p2.skeleton(&mut scene, &input, Some(INPUT), 2.0);
-    p2.skeleton(&mut scene, &projected, None, 3.0);
+    for (input, projected) in inputs.iter().zip(&projections) {
+        p2.skeleton(&mut scene, input, Some(INPUT), 2.0);
+        p2.skeleton(&mut scene, projected, None, 3.0);
+    }
     let p3_origin = Point2::new(30.0 + 2.0 * SIZE, top);
-    match pose {
-        Some(pose) => {
+    let poses: Vec<&Pose3> = people.iter().filter_map(|(_, p)| p.as_ref()).collect();
+    match poses.first() {
+        Some(first) => {
             // Seen from the camera's left, a quarter turn about the vertical
-            // through the Waist: horizontal is depth (away from the camera to
-            // the right), vertical is the camera's y.
-            let w = pose.get(Joint::Waist);
-            let side: [Option<Point2<f64>>; 15] =
-                std::array::from_fn(|j| Some(side_view(&pose.positions_m[j], &w)));
-            let (min, max) = bounds(side.iter().flatten().copied())
+            // through the first person's Waist: horizontal is depth (away from
+            // the camera to the right), vertical is the camera's y.
+            let w = first.get(Joint::Waist);
+            let sides: Vec<Joints2> = poses
+                .iter()
+                .map(|pose| std::array::from_fn(|j| Some(side_view(&pose.positions_m[j], &w))))
+                .collect();
+            let (min, max) = bounds(sides.iter().flatten().flatten().copied())
                 .unwrap_or((Point2::origin(), Point2::new(1.0, 1.0)));
             let p3 = Panel::fit(p3_origin, SIZE, min, max);
             p3.frame(&mut scene, "3D seen from the side (depth to the right)");
-            p3.skeleton(&mut scene, &side, None, 3.0);
+            for side in &sides {
+                p3.skeleton(&mut scene, side, None, 3.0);
+            }
         }
         None => {
             let p3 = Panel::fit(p3_origin, SIZE, Point2::origin(), Point2::new(1.0, 1.0));

@@ -70,6 +70,13 @@ fn write(path: &Path, v: &Value) {
     std::fs::write(path, serde_json::to_string(v).unwrap()).unwrap();
 }
 
+/// The one person of a lifted file of one person.
+fn one(v: &Value) -> &Value {
+    let people = v["people"].as_array().expect("a lifted file has people");
+    assert_eq!(people.len(), 1, "expected one person");
+    &people[0]
+}
+
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -77,13 +84,13 @@ fn read_json(path: &Path) -> Value {
 /// The checks every lifted JSON must pass: 15 named joints in model order,
 /// metres, in front of the camera, one entry per input frame.
 fn check_lifted(v: &Value, frames: usize) {
-    assert_eq!(v["format"], "g2opose-lifted-v1");
+    assert_eq!(v["format"], "g2opose-lifted-v2");
     assert_eq!(v["units"], "m");
     let names: Vec<&str> =
         v["joints"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
     let expected: Vec<&str> = Joint::ALL.iter().map(|j| j.name()).collect();
     assert_eq!(names, expected);
-    let f = v["frames"].as_array().unwrap();
+    let f = one(v)["frames"].as_array().unwrap();
     assert_eq!(f.len(), frames);
     let mut posed = 0;
     for frame in f {
@@ -103,7 +110,12 @@ fn check_lifted(v: &Value, frames: usize) {
 }
 
 fn joints_of(v: &Value, frame: usize) -> Vec<f64> {
-    v["frames"][frame]["joints_m"]
+    person_joints(one(v), frame)
+}
+
+/// One person's joints in one frame, flat.
+fn person_joints(person: &Value, frame: usize) -> Vec<f64> {
+    person["frames"][frame]["joints_m"]
         .as_array()
         .unwrap()
         .iter()
@@ -167,9 +179,9 @@ fn openpose_directory_lifts_to_json_csv_and_bvh() {
     let v = read_json(&json_out);
     check_lifted(&v, 60);
     assert_eq!(v["input"]["layout"], "OpenPose BODY_25");
-    assert_eq!(v["frames"][7]["gap"], true);
-    assert!(v["frames"][7]["joints_m"].is_null());
-    assert_eq!(v["frames"][3]["name"], "clip_000000000003_keypoints.json");
+    assert_eq!(one(&v)["frames"][7]["gap"], true);
+    assert!(one(&v)["frames"][7]["joints_m"].is_null());
+    assert_eq!(one(&v)["frames"][3]["name"], "clip_000000000003_keypoints.json");
 
     // CSV: a header and one row per frame and joint, in model order.
     let csv_out = dir.join("poses.csv");
@@ -187,13 +199,13 @@ fn openpose_directory_lifts_to_json_csv_and_bvh() {
     assert!(stderr(&o).is_empty(), "--quiet printed {}", stderr(&o));
     let csv = std::fs::read_to_string(&csv_out).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap");
+    assert_eq!(lines[0], "person,frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap");
     assert_eq!(lines.len(), 1 + 60 * 15);
-    assert!(lines[1].starts_with("0,Waist,") && lines[15].starts_with("0,RightAnkle,"));
+    assert!(lines[1].starts_with("0,0,Waist,") && lines[15].starts_with("0,0,RightAnkle,"));
     // The CSV holds the JSON's numbers.
     let row: Vec<&str> = lines[1 + 15 * 5 + 4].split(',').collect();
     let j = joints_of(&v, 5);
-    for (k, x) in row[2..5].iter().enumerate() {
+    for (k, x) in row[3..6].iter().enumerate() {
         assert!((x.parse::<f64>().unwrap() - j[3 * 4 + k]).abs() < 1e-5);
     }
 
@@ -226,7 +238,7 @@ fn bvh_round_trip(bytes: &[u8], lifted: &Value) -> f64 {
     let joints: Vec<_> = bvh.joints().map(|j| j.data().clone()).collect();
     assert_eq!(joints.len(), 21);
     let frames: Vec<Vec<f32>> = bvh.frames().map(|f| f.as_slice().to_vec()).collect();
-    let lifted_frames = lifted["frames"].as_array().unwrap();
+    let lifted_frames = one(lifted)["frames"].as_array().unwrap();
     assert_eq!(frames.len(), lifted_frames.len());
     let names: Vec<String> = lifted["joints"]
         .as_array()
@@ -303,34 +315,50 @@ fn coco_results_take_the_best_person_or_follow_a_track() {
     }
     // Image ids out of order must come back in order.
     crowded.reverse();
-    let lift = |name: &str, doc: Value| {
+    let lift = |name: &str, doc: Value, extra: &[&str]| {
         let input = dir.join(format!("{name}.json"));
         write(&input, &doc);
         let out = dir.join(format!("{name}-out.json"));
-        let o = run(&[
-            "lift",
-            "-i",
-            input.to_str().unwrap(),
-            "--image-size",
-            "1000x1000",
-            "-o",
-            out.to_str().unwrap(),
-        ]);
+        let mut args = vec!["lift", "-i", input.to_str().unwrap(), "--image-size", "1000x1000"];
+        args.extend(["-o", out.to_str().unwrap()]);
+        args.extend(extra);
+        let o = run(&args);
         assert!(o.status.success(), "{}", stderr(&o));
         (read_json(&out), stderr(&o))
     };
-    let (a, log) = lift("single", Value::Array(single));
+    let (a, log) = lift("single", Value::Array(single), &[]);
     check_lifted(&a, 40);
     assert!(log.contains("guessed coco"), "{log}");
     assert!(log.contains("warning: no --camera"), "{log}");
-    let (b, log) = lift("crowded", Value::Array(crowded));
-    assert!(log.contains("40 image(s) have several people: took the highest score"), "{log}");
-    let (c, log) = lift("tracked", Value::Array(tracked));
-    assert!(log.contains("followed track_id 3, seen in 40 of 40 images"), "{log}");
+    // Both people of the crowded file, each tracked through every image; the
+    // person of interest is lifted as when alone.
+    let (b, log) = lift("crowded", Value::Array(crowded.clone()), &[]);
+    assert!(log.contains("40 image(s) show several people"), "{log}");
+    assert!(
+        log.contains("2 track(s) of people; lifting 2 (0 in 40 frames, 1 in 40 frames)"),
+        "{log}"
+    );
+    let people = b["people"].as_array().unwrap();
+    assert_eq!(people.len(), 2);
+    let alone = |p: &Value| [0, 17, 39].iter().all(|&f| person_joints(p, f) == joints_of(&a, f));
+    assert_eq!(people.iter().filter(|p| alone(p)).count(), 1);
+    // --person picks one: by id, or the largest (here the one of interest,
+    // whose torso is the same size: the first of equals).
+    let (only, _) = lift("crowded-one", Value::Array(crowded), &["--person", "1"]);
+    assert_eq!(only["people"][0]["id"], 1);
+    assert_eq!(only["people"].as_array().unwrap().len(), 1);
+    // The file's track ids are followed: track 3 in every image, track 8 in half.
+    let (c, log) = lift("tracked", Value::Array(tracked.clone()), &[]);
+    assert!(log.contains("lifting 2 (3 in 40 frames, 8 in 20 frames)"), "{log}");
+    let three = c["people"].as_array().unwrap().iter().find(|p| p["id"] == 3).unwrap();
     for f in [0, 17, 39] {
-        assert_eq!(joints_of(&a, f), joints_of(&b, f), "frame {f}");
-        assert_eq!(joints_of(&a, f), joints_of(&c, f), "frame {f}");
+        assert_eq!(person_joints(three, f), joints_of(&a, f), "frame {f}");
     }
+    let eight = c["people"].as_array().unwrap().iter().find(|p| p["id"] == 8).unwrap();
+    assert_eq!(eight["frames"][1]["gap"], true);
+    assert_eq!(eight["frames"][2]["gap"], false);
+    let (d, _) = lift("tracked-3", Value::Array(tracked), &["--person", "3"]);
+    assert_eq!(joints_of(&d, 17), joints_of(&a, 17));
 }
 
 #[test]
@@ -423,7 +451,7 @@ fn mediapipe_own_format_h36m_and_stdin_agree() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = String::from_utf8(o.stdout).unwrap();
     assert_eq!(csv.lines().count(), 1 + 30 * 15);
-    let x: f64 = csv.lines().nth(1).unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    let x: f64 = csv.lines().nth(1).unwrap().split(',').nth(3).unwrap().parse().unwrap();
     assert!((x - joints_of(&from_file, 0)[0]).abs() < 1e-5);
 
     // A Human3.6M detection file (16 joints, two numbers each).
@@ -702,10 +730,10 @@ fn height_sets_the_metric_scale_without_changing_the_projection() {
     };
     let plain = lift(&[]);
     let tall = lift(&["--height", "1.9"]);
-    assert_eq!(plain["scale"]["kind"], "supposed_depth");
-    assert_eq!(tall["scale"]["kind"], "height");
+    assert_eq!(one(&plain)["scale"]["kind"], "supposed_depth");
+    assert_eq!(one(&tall)["scale"]["kind"], "height");
     let lengths = |v: &Value| -> Vec<f64> {
-        v["bone_lengths_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+        one(v)["bone_lengths_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
     };
     let k = lengths(&tall)[0] / lengths(&plain)[0];
     for (a, b) in lengths(&plain).iter().zip(lengths(&tall)) {
@@ -769,7 +797,7 @@ fn mode_paper_switches_off_the_rules_beyond_the_paper() {
         assert!(o.status.success(), "{}", stderr(&o));
         let v = read_json(&out);
         check_lifted(&v, 60);
-        v["frames"]
+        one(&v)["frames"]
             .as_array()
             .unwrap()
             .iter()
@@ -826,7 +854,7 @@ fn body25b_is_read_with_layout_and_suspected_without() {
     // the shoulders); the Waist, which BODY_25B lacks, is the hips' midpoint.
     for f in [0, 10, 39] {
         let px = |j: Joint| -> [f64; 2] {
-            let k = &b["frames"][f]["keypoints_px"][j.index()];
+            let k = &one(&b)["frames"][f]["keypoints_px"][j.index()];
             [k[0].as_f64().unwrap(), k[1].as_f64().unwrap()]
         };
         for j in Joint::ALL.into_iter().filter(|&j| j != Joint::Waist) {
@@ -882,9 +910,9 @@ fn outputs_never_overwrite_inputs_and_one_corrupt_frame_is_a_gap() {
     assert!(err.contains("c_000000000020_keypoints.json"), "{err}");
     let v = read_json(&out);
     check_lifted(&v, 30);
-    assert_eq!(v["frames"][12]["gap"], true);
-    assert_eq!(v["frames"][20]["gap"], true);
-    assert_eq!(v["frames"][13]["gap"], false);
+    assert_eq!(one(&v)["frames"][12]["gap"], true);
+    assert_eq!(one(&v)["frames"][20]["gap"], true);
+    assert_eq!(one(&v)["frames"][13]["gap"], false);
 
     let strict = dir.join("strict.json");
     let args = lift_args(&input, &camera, &strict, &["--strict"]);
@@ -1023,8 +1051,8 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
         assert!(stderr(&o).contains("guessed mediapipe (CSV)"), "{name}: {}", stderr(&o));
         let v = read_json(&out);
         check_lifted(&v, n);
-        assert_eq!(v["frames"][5]["gap"], true, "{name}");
-        assert_eq!(v["frames"][9]["gap"], true, "{name}");
+        assert_eq!(one(&v)["frames"][5]["gap"], true, "{name}");
+        assert_eq!(one(&v)["frames"][9]["gap"], true, "{name}");
         for f in (0..n).filter(|f| *f != 5 && *f != 9) {
             let (a, b) = (joints_of(&reference, f), joints_of(&v, f));
             let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
@@ -1195,7 +1223,7 @@ fn still_images_are_lifted_each_on_its_own() {
     };
     let (all, log) = lift("dump", &Value::Array(dets.clone()), &[]);
     assert!(log.contains("still images") && log.contains("7 detection(s) in 6 image(s)"), "{log}");
-    let f = all["frames"].as_array().unwrap();
+    let f = one(&all)["frames"].as_array().unwrap();
     assert_eq!(f.len(), 7);
     // In image id order, the higher score first within an image.
     let names: Vec<&str> = f.iter().map(|x| x["name"].as_str().unwrap()).collect();
@@ -1206,8 +1234,8 @@ fn still_images_are_lifted_each_on_its_own() {
     }
     // One image alone: the same numbers.
     let alone = Value::Array(vec![dets[2].clone()]);
-    let (one, _) = lift("alone", &alone, &[]);
-    assert_eq!(joints_of(&one, 0), joints_of(&all, 3));
+    let (single, _) = lift("alone", &alone, &[]);
+    assert_eq!(joints_of(&single, 0), joints_of(&all, 3));
     // --images on ids that look like frames 0, 1, 2, ...
     let sequence: Vec<Value> = dets
         .iter()
@@ -1220,7 +1248,7 @@ fn still_images_are_lifted_each_on_its_own() {
         .collect();
     let (v, log) = lift("forced", &Value::Array(sequence.clone()), &["--images"]);
     assert!(log.contains("still images:"), "{log}");
-    assert_eq!(v["frames"].as_array().unwrap().len(), 7);
+    assert_eq!(one(&v)["frames"].as_array().unwrap().len(), 7);
     assert_eq!(joints_of(&v, 6), joints_of(&all, 6));
     // Without it they are a (short) clip: Step 1 cannot run on 7 frames.
     let (v, log) = lift("short", &Value::Array(sequence), &[]);
@@ -1268,4 +1296,166 @@ fn a_calibration_toml_view_lifts_like_the_same_camera_in_ron() {
     let out = dir.join("never.json");
     let args = lift_args(&input, &toml, &out, &[]);
     rejects(&strs(&args), &out, "holds 2 cameras (cam_01 (front), cam_02 (side)); give --view", 1);
+}
+
+/// A broadcast of nine people, as OpenPose writes it: no track ids, everyone
+/// listed in a new order in every frame. On each of three rows (6, 9 and 12 m
+/// from the camera) one person walks right, one walks left, crossing it, and
+/// one stands half a metre behind; the one walking left is hidden for five
+/// frames as they cross. Returns the directory, the camera file and, per
+/// person, its 2D per frame (`None` where hidden).
+fn crowd_clip(dir: &Path, frames: usize) -> (PathBuf, PathBuf, Vec<Vec<Option<Pose2>>>) {
+    let camera =
+        Camera::pinhole(Intrinsics::new(1500.0, 1500.0, 960.0, 540.0, 1920, 1080).unwrap());
+    let mut truth = vec![vec![None; frames]; 9];
+    for (p, person) in truth.iter_mut().enumerate() {
+        let (row, kind) = (p / 3, p % 3);
+        let depth = 6.0 + 3.0 * row as f64;
+        for (t, slot) in person.iter_mut().enumerate() {
+            let s = t as f64 / (frames - 1) as f64;
+            let (x, z) = match kind {
+                0 => (-0.35 * depth + 0.7 * depth * s, depth),
+                1 => (0.35 * depth - 0.7 * depth * s, depth),
+                _ => (0.0, depth + 0.5),
+            };
+            if kind == 1 && (s - 0.5).abs() * (frames - 1) as f64 <= 2.0 {
+                continue;
+            }
+            let pose = pipeline::synthetic::frame(t + 97 * p, 5.0);
+            let w = pose.get(Joint::Waist).coords;
+            let joints = pose.positions_m.map(|q| q - w + Vector3::new(x, 0.3, z));
+            *slot = Some(pipeline::observe(&camera, &joints));
+        }
+    }
+    let input = dir.join("crowd");
+    std::fs::create_dir_all(&input).unwrap();
+    for t in 0..frames {
+        let mut people: Vec<Value> = truth
+            .iter()
+            .filter_map(|p| p[t].as_ref())
+            .map(|p| json!({"person_id": [-1], "pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, p))}))
+            .collect();
+        let n = people.len();
+        people.rotate_left((t * 5) % n);
+        if t % 2 == 1 {
+            people.reverse();
+        }
+        write(
+            &input.join(format!("match_{t:012}_keypoints.json")),
+            &json!({"version": 1.3, "people": people}),
+        );
+    }
+    let camera_file = dir.join("broadcast.ron");
+    std::fs::write(
+        &camera_file,
+        "(fx: 1500.0, fy: 1500.0, cx: 960.0, cy: 540.0, width: 1920, height: 1080)",
+    )
+    .unwrap();
+    (input, camera_file, truth)
+}
+
+#[test]
+fn a_crowd_clip_gives_everyone_as_one_long_track() {
+    let dir = scratch("crowd");
+    const FRAMES: usize = 90;
+    let (input, camera, truth) = crowd_clip(&dir, FRAMES);
+    let crowd = |extra: &[&str]| {
+        let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-c", camera.to_str().unwrap()];
+        args.extend(extra);
+        run(&args)
+    };
+    let out = dir.join("crowd.json");
+    let o = crowd(&["-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = stderr(&o);
+    assert!(log.contains("9 track(s) of people; lifting 9"), "{log}");
+    let v = read_json(&out);
+    assert_eq!(v["format"], "g2opose-lifted-v2");
+    let people = v["people"].as_array().unwrap();
+    assert_eq!(people.len(), 9);
+    // Each lifted person is one true person in every frame it holds, over all
+    // of that person's visible frames, and the hidden frames are gaps.
+    let mut claimed = [false; 9];
+    for person in people {
+        let frames = person["frames"].as_array().unwrap();
+        assert_eq!(frames.len(), FRAMES);
+        let first = frames.iter().position(|f| !f["gap"].as_bool().unwrap()).unwrap();
+        let waist = |f: &Value| {
+            let k = &f["keypoints_px"][Joint::Waist.index()];
+            (k[0].as_f64().unwrap(), k[1].as_f64().unwrap())
+        };
+        let (u, w) = waist(&frames[first]);
+        let whose = (0..9)
+            .find(|&p| {
+                truth[p][first].as_ref().is_some_and(|q| {
+                    let k = q.get(Joint::Waist).unwrap().pixel();
+                    (k.x - u).abs() < 1e-3 && (k.y - w).abs() < 1e-3
+                })
+            })
+            .unwrap();
+        assert!(!claimed[whose], "person {whose} is lifted twice");
+        claimed[whose] = true;
+        for (t, f) in frames.iter().enumerate() {
+            match &truth[whose][t] {
+                None => assert_eq!(f["gap"], true, "person {whose}, frame {t}"),
+                Some(q) => {
+                    let k = q.get(Joint::Waist).unwrap().pixel();
+                    let (u, w) = waist(f);
+                    assert!(
+                        (k.x - u).abs() < 1e-3 && (k.y - w).abs() < 1e-3,
+                        "person {whose}, frame {t}"
+                    );
+                    assert_eq!(f["gap"], false);
+                }
+            }
+        }
+    }
+    // CSV: a person column with every id; BVH: one file per person.
+    let csv = dir.join("crowd.csv");
+    let o = crowd(&["-o", csv.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut ids: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    ids.dedup();
+    assert_eq!(ids, ["0", "1", "2", "3", "4", "5", "6", "7", "8"]);
+    assert_eq!(text.lines().count(), 1 + 9 * FRAMES * 15);
+    let bvh = dir.join("crowd.bvh");
+    let o = crowd(&["-o", bvh.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for id in 0..9 {
+        let p = dir.join(format!("crowd.p{id}.bvh"));
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.starts_with("HIERARCHY") && text.contains(&format!("Frames: {FRAMES}")));
+    }
+    assert!(!bvh.exists(), "several people write NAME.pID.bvh only");
+    // BVH of several people to standard output is refused; one person is not.
+    let o = crowd(&["--to", "bvh"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--person ID"), "{}", stderr(&o));
+    let o = crowd(&["--to", "bvh", "--person", "largest", "-q"]);
+    assert!(o.status.success() && o.stdout.starts_with(b"HIERARCHY"), "{}", stderr(&o));
+    // render draws everyone of a frame: nine skeletons in each of three panels.
+    let svg = dir.join("crowd.svg");
+    let o =
+        run(&["render", "-i", out.to_str().unwrap(), "-o", svg.to_str().unwrap(), "--frame", "10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines = std::fs::read_to_string(&svg).unwrap().matches("<line").count();
+    let one_frame = {
+        let single = dir.join("single.json");
+        let o = crowd(&["-o", single.to_str().unwrap(), "--person", "4", "-q"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let svg1 = dir.join("single.svg");
+        let o = run(&[
+            "render",
+            "-i",
+            single.to_str().unwrap(),
+            "-o",
+            svg1.to_str().unwrap(),
+            "--frame",
+            "10",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(&svg1).unwrap().matches("<line").count()
+    };
+    assert!(lines >= 8 * one_frame, "{lines} lines against {one_frame} for one person");
 }
