@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use camera::{Camera, DEFAULT_HORIZONTAL_FOV_DEG, Distortion, Intrinsics};
+use nalgebra::{Point3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
@@ -36,6 +37,60 @@ pub struct CameraFile {
     /// The lens model (default: none).
     #[serde(default)]
     pub distortion: DistortionFile,
+    /// The world-to-camera rotation as a Rodrigues vector (OpenCV's `rvec`), if
+    /// the camera is placed in a world frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation: Option<[f64; 3]>,
+    /// The world-to-camera translation (OpenCV's `tvec`), metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translation: Option<[f64; 3]>,
+}
+
+/// Where a camera sits in a world frame: `X_camera = rotation * X_world + translation`
+/// (OpenCV's convention), metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extrinsics {
+    /// World to camera.
+    pub rotation: Rotation3<f64>,
+    /// World to camera, metres.
+    pub translation: Vector3<f64>,
+}
+
+impl Extrinsics {
+    /// From OpenCV's `rvec` (Rodrigues) and `tvec`.
+    pub fn from_rodrigues(rvec: [f64; 3], tvec: [f64; 3]) -> Self {
+        Self {
+            rotation: Rotation3::from_scaled_axis(Vector3::from(rvec)),
+            translation: Vector3::from(tvec),
+        }
+    }
+
+    /// A camera-frame point in the world frame.
+    pub fn to_world(&self, p: &Point3<f64>) -> Point3<f64> {
+        Point3::from(self.rotation.inverse() * (p.coords - self.translation))
+    }
+
+    /// A world point in the camera frame.
+    pub fn to_camera(&self, p: &Point3<f64>) -> Point3<f64> {
+        Point3::from(self.rotation * p.coords + self.translation)
+    }
+
+    /// The camera centre in the world frame.
+    pub fn centre(&self) -> Point3<f64> {
+        self.to_world(&Point3::origin())
+    }
+}
+
+/// One camera of a calibration: its name, intrinsics and lens, and where it
+/// sits, if the file says.
+#[derive(Clone, Debug)]
+pub struct View {
+    /// The section name of a calibration TOML, else the file's stem.
+    pub name: String,
+    /// The camera.
+    pub camera: Camera,
+    /// Its place in the world frame.
+    pub extrinsics: Option<Extrinsics>,
 }
 
 /// The lens model of a camera file.
@@ -80,6 +135,8 @@ impl CameraFile {
             width: k.width(),
             height: k.height(),
             distortion,
+            rotation: None,
+            translation: None,
         }
     }
 
@@ -129,6 +186,32 @@ impl CameraFile {
         };
         Camera::new(k, d).map_err(bad)
     }
+
+    /// The extrinsics, when both `rotation` and `translation` are given.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Input`] naming `path` when one is given without the other or
+    /// either is not finite.
+    pub fn extrinsics(&self, path: &Path) -> Result<Option<Extrinsics>, Error> {
+        extrinsics_of(self.rotation, self.translation).map_err(|m| Error::input(path, m))
+    }
+}
+
+fn extrinsics_of(
+    rotation: Option<[f64; 3]>,
+    translation: Option<[f64; 3]>,
+) -> Result<Option<Extrinsics>, String> {
+    for (name, v) in [("rotation", rotation), ("translation", translation)] {
+        if v.is_some_and(|v| !v.iter().all(|x| x.is_finite())) {
+            return Err(format!("{name} is not finite"));
+        }
+    }
+    match (rotation, translation) {
+        (Some(r), Some(t)) => Ok(Some(Extrinsics::from_rodrigues(r, t))),
+        (None, None) => Ok(None),
+        _ => Err("rotation and translation go together: give both or neither".into()),
+    }
 }
 
 /// One camera section of a calibration TOML.
@@ -144,7 +227,9 @@ struct TomlCamera {
     fisheye: bool,
 }
 
-fn read_toml(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
+/// The camera sections of a calibration TOML (those with a `matrix`), sorted
+/// by section name.
+fn toml_sections(path: &Path) -> Result<Vec<(String, TomlCamera)>, Error> {
     let text = read_capped(path, 1 << 20)?;
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| Error::input(path, format!("calibration TOML: {e}")))?;
@@ -155,6 +240,11 @@ fn read_toml(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
             t.clone().try_into().map_err(|e| Error::input(path, format!("[{section}]: {e}")))?;
         cameras.push((section.clone(), camera));
     }
+    Ok(cameras)
+}
+
+fn read_toml(path: &Path, view: Option<&str>) -> Result<View, Error> {
+    let cameras = toml_sections(path)?;
     let names: Vec<String> = cameras
         .iter()
         .map(|(s, c)| {
@@ -182,7 +272,22 @@ fn read_toml(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
             ));
         }
     };
-    let (section, c) = chosen;
+    toml_view(path, &chosen.0, &chosen.1)
+}
+
+/// Every camera of a calibration TOML, sorted by section name.
+fn toml_views(path: &Path) -> Result<Vec<View>, Error> {
+    let mut out = Vec::new();
+    for (section, camera) in toml_sections(path)? {
+        out.push(toml_view(path, &section, &camera)?);
+    }
+    if out.is_empty() {
+        return Err(Error::input(path, "calibration TOML: no camera section (with a matrix)"));
+    }
+    Ok(out)
+}
+
+fn toml_view(path: &Path, section: &str, c: &TomlCamera) -> Result<View, Error> {
     let bad = |m: String| Error::input(path, format!("[{section}]: {m}"));
     if c.fisheye {
         return Err(bad("fisheye cameras are not supported".into()));
@@ -197,11 +302,7 @@ fn read_toml(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
         5 => ([d[0], d[1], d[4]], [d[2], d[3]]),
         n => return Err(bad(format!("distortions has {n} values; expected k1 k2 p1 p2 [k3]"))),
     };
-    for (name, v) in [("rotation", c.rotation), ("translation", c.translation)] {
-        if v.is_some_and(|v| !v.iter().all(|x| x.is_finite())) {
-            return Err(bad(format!("{name} is not finite")));
-        }
-    }
+    let extrinsics = extrinsics_of(c.rotation, c.translation).map_err(bad)?;
     let size = |v: f64, what: &str| {
         (v.fract() == 0.0 && v >= 1.0 && v <= f64::from(u32::MAX))
             .then_some(v as u32)
@@ -220,11 +321,14 @@ fn read_toml(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
         width: size(c.size[0], "width")?,
         height: size(c.size[1], "height")?,
         distortion,
+        rotation: None,
+        translation: None,
     };
-    file.to_camera(path).map_err(|e| match e {
+    let camera = file.to_camera(path).map_err(|e| match e {
         Error::Input { message, .. } => bad(message),
         other => other,
-    })
+    })?;
+    Ok(View { name: section.to_string(), camera, extrinsics })
 }
 
 /// The accepted focal lengths, as multiples of the image size along their axis.
@@ -243,9 +347,16 @@ pub fn read(path: &Path) -> Result<Camera, Error> {
 /// The TOML is the one Pose2Sim and OpenCV-based calibration tools write: a
 /// section per camera with `size = [w, h]`, `matrix` (the 3x3 intrinsics),
 /// `distortions = [k1, k2, p1, p2]` (optionally `k3`), `rotation` (Rodrigues)
-/// and `translation`, and a `[metadata]` section. The extrinsics are read and
-/// checked but not used: a view is lifted in its own camera frame.
+/// and `translation`, and a `[metadata]` section. [`read_calibrated`] gives
+/// the extrinsics too, [`read_views`] every camera.
 pub fn read_view(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
+    read_calibrated(path, view).map(|v| v.camera)
+}
+
+/// Reads one camera as [`read_view`] does, with its name and extrinsics: a
+/// TOML section's `rotation` and `translation`, or a RON/JSON file's optional
+/// `rotation` (Rodrigues) and `translation` fields.
+pub fn read_calibrated(path: &Path, view: Option<&str>) -> Result<View, Error> {
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")) {
         return read_toml(path, view);
     }
@@ -259,9 +370,25 @@ pub fn read_view(path: &Path, view: Option<&str>) -> Result<Camera, Error> {
     let file: CameraFile = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         serde_json::from_str(&text).map_err(|e| Error::input(path, format!("camera JSON: {e}")))?
     } else {
-        ron::from_str(&text).map_err(|e| Error::input(path, format!("camera RON: {e}")))?
+        // `rotation: (..)` without `Some(..)`: RON's implicit-Some extension.
+        ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .from_str(&text)
+            .map_err(|e| Error::input(path, format!("camera RON: {e}")))?
     };
-    file.to_camera(path)
+    let name =
+        path.file_stem().map_or_else(|| "camera".into(), |s| s.to_string_lossy().into_owned());
+    Ok(View { name, camera: file.to_camera(path)?, extrinsics: file.extrinsics(path)? })
+}
+
+/// Every camera of a camera file: all of a calibration TOML's, sorted by
+/// section name (Pose2Sim's `cam_01`, `cam_02`, ...);
+/// a RON or JSON file's one.
+pub fn read_views(path: &Path) -> Result<Vec<View>, Error> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")) {
+        return toml_views(path);
+    }
+    Ok(vec![read_calibrated(path, None)?])
 }
 
 /// A pinhole for an uncalibrated camera of `width x height` pixels with the
@@ -378,6 +505,19 @@ mod tests {
         assert_eq!(*b.distortion(), Distortion::None);
         let e = read_view(&p, Some("cam_09")).unwrap_err().to_string();
         assert!(e.contains("Calib.toml") && e.contains("no such camera"), "{e}");
+        // Every camera in the file's order, with its extrinsics (OpenCV's
+        // X_camera = R X_world + t, R from the Rodrigues vector).
+        let all = read_views(&p).unwrap();
+        assert_eq!(all.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(), ["cam_01", "cam_02"]);
+        let e = all[0].extrinsics.unwrap();
+        let r = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(1.6, 0.9, -0.7));
+        assert!((e.rotation.matrix() - r.matrix()).norm() < 1e-12);
+        let x = Point3::new(0.3, -1.2, 2.0);
+        assert!(
+            (e.to_camera(&x).coords - (r * x.coords + Vector3::new(0.5, 0.9, 4.1))).norm() < 1e-12
+        );
+        assert!((e.to_world(&e.to_camera(&x)) - x).norm() < 1e-12);
+        assert!(e.to_camera(&e.centre()).coords.norm() < 1e-12);
         // A bad section names the file and the section.
         let bad = tmp(
             "bad.toml",
@@ -385,6 +525,27 @@ mod tests {
         );
         let e = read(&bad).unwrap_err().to_string();
         assert!(e.contains("bad.toml") && e.contains("[c]") && e.contains("fx = 5"), "{e}");
+    }
+
+    #[test]
+    fn a_ron_camera_may_carry_extrinsics_both_or_neither() {
+        let base = "fx: 1400.0, fy: 1400.0, cx: 960.0, cy: 540.0, width: 1920, height: 1080";
+        let p = tmp(
+            "placed.ron",
+            &format!("({base}, rotation: (0.0, 0.5, 0.0), translation: (0.0, 0.0, 3.0))"),
+        );
+        let v = read_calibrated(&p, None).unwrap();
+        assert_eq!(v.name, "placed");
+        assert!((v.extrinsics.unwrap().centre() - Point3::new(1.438, 0.0, -2.633)).norm() < 1e-3);
+        assert!(
+            read_calibrated(&tmp("plain.ron", &format!("({base})")), None)
+                .unwrap()
+                .extrinsics
+                .is_none()
+        );
+        let half = tmp("half.ron", &format!("({base}, rotation: (0.0, 0.5, 0.0))"));
+        let e = read_calibrated(&half, None).unwrap_err().to_string();
+        assert!(e.contains("half.ron") && e.contains("give both or neither"), "{e}");
     }
 
     #[test]

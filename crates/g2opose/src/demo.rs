@@ -49,7 +49,7 @@ pub(crate) fn lift_demo() -> Result<Summary, Error> {
         .map_err(|e| Error::input(Path::new("fixtures/demo/truth.json"), e.to_string()))?;
     let params = pipeline::Params::default();
     let d_s = params.supposed_depth_m;
-    let options = lift::Options { params, height_m: None, progress: false };
+    let options = lift::Options { params, height_m: None, progress: false, proportions: None };
     let lifted = lift::lift(&input, &camera, &options, &mut Vec::new())?;
     let mut total = 0.0;
     let mut scored = 0;

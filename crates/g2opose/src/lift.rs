@@ -88,6 +88,10 @@ pub(crate) struct LiftedFrame {
     pub(crate) joints_m: Option<Vec<[f64; 3]>>,
     /// The input keypoints, pixels and confidence; `null` where not detected.
     pub(crate) keypoints_px: Vec<Option<[f64; 3]>>,
+    /// With several calibrated views: the joints in the world frame, metres,
+    /// at the scale the views' triangulated Waist gives (docs/cli.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) joints_world_m: Option<Vec<[f64; 3]>>,
     /// What the lifter did.
     pub(crate) diagnostics: FrameDiagnostics,
 }
@@ -136,6 +140,7 @@ impl LiftedFrame {
                 .iter()
                 .map(|k| k.map(|k| [k.pixel().x, k.pixel().y, k.confidence()]))
                 .collect(),
+            joints_world_m: None,
             diagnostics: FrameDiagnostics::of(&lifted.diagnostics),
         }
     }
@@ -211,6 +216,9 @@ pub(crate) struct Options {
     pub(crate) height_m: Option<f64>,
     /// Show a progress bar (when stderr is a terminal).
     pub(crate) progress: bool,
+    /// Bone proportions from elsewhere (several views' Step 1) instead of this
+    /// input's own.
+    pub(crate) proportions: Option<[f64; NUM_BONES]>,
 }
 
 /// `frame` with its keypoints undistorted through `camera`, and how many were
@@ -296,8 +304,9 @@ pub(crate) fn lift(
         ));
     }
     let params = &options.params;
-    let (proportions, spine) =
+    let (own, spine) =
         step1(&input.path, &frames, &pinhole, params, input.stills, &mut |n| notes.push(n))?;
+    let proportions = options.proportions.unwrap_or(own);
     let lengths = bone_lengths(&proportions, spine);
     let new_lifter = |lengths| {
         Lifter::new(pinhole, lengths, params.clone())

@@ -11,6 +11,7 @@ mod output;
 mod people;
 mod render;
 mod stream;
+mod views;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -62,9 +63,11 @@ enum Command {
 #[derive(Debug, Args)]
 struct LiftArgs {
     /// The 2D keypoints: a JSON or CSV file, an OpenPose directory, or `-` for
-    /// stdin (one JSON document, or JSON Lines).
-    #[arg(long, short)]
-    input: PathBuf,
+    /// stdin (one JSON document, or JSON Lines). Given several times: the
+    /// synchronized views of one scene, each with its `--camera` (or `--view`
+    /// of one calibration file), lifted together.
+    #[arg(long, short, required = true)]
+    input: Vec<PathBuf>,
     /// The input format: openpose, coco, mediapipe, h36m or g2opose; guessed
     /// from the content when absent.
     #[arg(long, short, value_parser = parse_format)]
@@ -86,11 +89,11 @@ struct LiftArgs {
     /// distortion; or an OpenCV/Pose2Sim calibration `.toml` (with `--view` when
     /// it holds several cameras).
     #[arg(long, short)]
-    camera: Option<PathBuf>,
+    camera: Vec<PathBuf>,
     /// The camera of a calibration `.toml` to lift through: its section name
-    /// (`cam_01`) or its `name`.
+    /// (`cam_01`) or its `name`; once per `--input` for several views.
     #[arg(long, requires = "camera")]
-    view: Option<String>,
+    view: Vec<String>,
     /// The image size, WIDTHxHEIGHT: for a default camera (60 degree field of view)
     /// and for normalized MediaPipe landmarks.
     #[arg(long, value_parser = camera_file::parse_image_size)]
@@ -265,16 +268,25 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     {
         return Err(Error::Usage(format!("--fps {f}: expected frames per second, above 0")));
     }
-    if a.input.as_os_str() == "-" && a.to == Some(StdoutKind::Jsonl) {
+    if a.input.len() > 1 {
+        return views::run(a, params, kind, &read);
+    }
+    if a.camera.len() > 1 || a.view.len() > 1 {
+        return Err(Error::Usage(
+            "several --camera or --view need as many --input (one per view)".into(),
+        ));
+    }
+    let path = &a.input[0];
+    if path.as_os_str() == "-" && a.to == Some(StdoutKind::Jsonl) {
         return run_stream(a, params, &read);
     }
-    let mut input = if a.input.as_os_str() == "-" {
+    let mut input = if path.as_os_str() == "-" {
         input::read_stdin(&read)?
     } else {
         if let Some(out) = &a.output {
-            output::refuse_overwriting_input(out, &a.input)?;
+            output::refuse_overwriting_input(out, path)?;
         }
-        input::read(&a.input, &read)?
+        input::read(path, &read)?
     };
     for n in &input.notes {
         note(a.quiet, n);
@@ -282,8 +294,8 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     if a.fps.is_some() {
         input.fps = a.fps;
     }
-    let camera = match (&a.camera, &input.camera, a.image_size.or(input.image_size)) {
-        (Some(path), _, _) => camera_file::read_view(path, a.view.as_deref())?,
+    let camera = match (a.camera.first(), &input.camera, a.image_size.or(input.image_size)) {
+        (Some(c), _, _) => camera_file::read_view(c, a.view.first().map(String::as_str))?,
         (None, Some(c), _) => *c,
         (None, None, Some((w, h))) => {
             let c = camera_file::default_for(w, h)?;
@@ -300,11 +312,12 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         (None, None, None) => {
             return Err(Error::Usage(format!(
                 "{}: no camera: give --camera CAMERA.ron or --image-size WIDTHxHEIGHT",
-                a.input.display()
+                path.display()
             )));
         }
     };
-    let options = lift::Options { params, height_m: a.height, progress: !a.quiet };
+    let options =
+        lift::Options { params, height_m: a.height, progress: !a.quiet, proportions: None };
     let (tracks, who) = people::choose(&input, a.person)?;
     if let Some(n) = who {
         note(a.quiet, &n);
@@ -320,19 +333,31 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
             note(a.quiet, &format!("{who}{n}"));
         }
     }
-    let clip = people::LiftedClip::of(lifted);
-    let texts = output::render(&clip, kind)?;
-    match &a.output {
+    write_clip(&people::LiftedClip::of(lifted), kind, a.output.as_deref(), path, a.quiet)
+}
+
+/// Writes `clip` as `kind` to `output` (one file per person for BVH of
+/// several), or to standard output, and says what was done.
+fn write_clip(
+    clip: &people::LiftedClip,
+    kind: output::Kind,
+    output: Option<&Path>,
+    input: &Path,
+    quiet: bool,
+) -> Result<(), Error> {
+    let several = clip.people.len() > 1;
+    let texts = output::render(clip, kind)?;
+    match output {
         Some(p) => {
             for (id, text) in &texts {
-                let path = id.map_or_else(|| p.clone(), |id| output::person_path(p, id));
+                let path = id.map_or_else(|| p.to_path_buf(), |id| output::person_path(p, id));
                 output::write_atomic(&path, text.as_bytes())?;
             }
         }
         None if texts.len() > 1 => {
             return Err(Error::Usage(format!(
                 "{}: {} people: BVH holds one; give --output NAME.bvh (one file per person, NAME.pID.bvh) or --person ID",
-                a.input.display(),
+                input.display(),
                 texts.len()
             )));
         }
@@ -346,14 +371,14 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     }
     let gaps: usize = clip.people.iter().map(|p| p.frames.iter().filter(|f| f.gap).count()).sum();
     note(
-        a.quiet,
+        quiet,
         &format!(
             "lifted {} frames{} ({} gaps) at {:.0} frames/s{}",
             clip.frames(),
             if several { format!(" of {} people", clip.people.len()) } else { String::new() },
             gaps,
             clip.lifting_fps,
-            match (&a.output, texts.len()) {
+            match (output, texts.len()) {
                 (Some(p), 1) => format!(" -> {}", p.display()),
                 (Some(p), n) => format!(
                     " -> {n} files {}",
@@ -375,8 +400,8 @@ fn run_stream(
     if a.warmup == 0 {
         return Err(Error::Usage("--warmup must be at least 1 frame".into()));
     }
-    let camera = match (&a.camera, a.image_size) {
-        (Some(path), _) => camera_file::read_view(path, a.view.as_deref())?,
+    let camera = match (a.camera.first(), a.image_size) {
+        (Some(path), _) => camera_file::read_view(path, a.view.first().map(String::as_str))?,
         (None, Some((w, h))) => {
             let c = camera_file::default_for(w, h)?;
             note(

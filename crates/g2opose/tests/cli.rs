@@ -1459,3 +1459,200 @@ fn a_crowd_clip_gives_everyone_as_one_long_track() {
     };
     assert!(lines >= 8 * one_frame, "{lines} lines against {one_frame} for one person");
 }
+
+/// OpenCV extrinsics: world to camera.
+type Placement = (Rotation3<f64>, Vector3<f64>);
+
+/// A Pose2Sim-style calibration of three cameras 5 m around the origin, 1.6 m
+/// up, looking at a point 1 m above the floor (world z up, OpenCV extrinsics:
+/// `X_camera = R X_world + t`). Returns the TOML and each camera's `(R, t)`.
+fn three_cameras() -> (String, Vec<Placement>) {
+    let mut toml = String::new();
+    let mut out = Vec::new();
+    for (k, angle) in [0.0f64, 100.0, 220.0].iter().enumerate() {
+        let a = angle.to_radians();
+        let centre = Vector3::new(5.0 * a.cos(), 5.0 * a.sin(), 1.6);
+        let z = (Vector3::new(0.0, 0.0, 1.0) - centre).normalize();
+        let x = z.cross(&Vector3::z()).normalize();
+        let y = z.cross(&x);
+        let r = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_rows(&[
+            x.transpose(),
+            y.transpose(),
+            z.transpose(),
+        ]));
+        let t = -(r * centre);
+        let rv = r.scaled_axis();
+        toml += &format!(
+            "[cam_0{}]\nname = \"cam_0{}\"\nsize = [ 1000.0, 1000.0,]\nmatrix = [ [ 1145.0, 0.0, 512.0,], [ 0.0, 1144.0, 515.0,], [ 0.0, 0.0, 1.0,],]\ndistortions = [ 0.0, 0.0, 0.0, 0.0,]\nrotation = [ {}, {}, {},]\ntranslation = [ {}, {}, {},]\nfisheye = false\n\n",
+            k + 1,
+            k + 1,
+            rv.x,
+            rv.y,
+            rv.z,
+            t.x,
+            t.y,
+            t.z
+        );
+        out.push((r, t));
+    }
+    toml += "[metadata]\nadjusted = false\nerror = 0.0\n";
+    (toml, out)
+}
+
+/// Two people walking in place 1.6 m apart, in the world frame (z up), per frame.
+fn two_people_world(frames: usize) -> Vec<[Vec<nalgebra::Point3<f64>>; 2]> {
+    (0..frames)
+        .map(|t| {
+            std::array::from_fn(|p| {
+                let pose = pipeline::synthetic::frame(t + 300 * p, 5.0);
+                let w = pose.get(Joint::Waist);
+                let at = Vector3::new(0.0, if p == 0 { -0.8 } else { 0.8 }, 0.95);
+                // The synthetic frame: x right, y down, z away; to x, z up, y away.
+                pose.positions_m
+                    .iter()
+                    .map(|q| {
+                        let d = q - w;
+                        nalgebra::Point3::from(at + Vector3::new(d.x, d.z, -d.y))
+                    })
+                    .collect()
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn several_calibrated_views_are_lifted_together_and_in_the_world_frame() {
+    let dir = scratch("views");
+    const FRAMES: usize = 60;
+    let (toml, cams) = three_cameras();
+    let calib = dir.join("Calib.toml");
+    std::fs::write(&calib, &toml).unwrap();
+    let world = two_people_world(FRAMES);
+    let cam = camera();
+    let mut inputs = Vec::new();
+    for (v, (r, t)) in cams.iter().enumerate() {
+        let folder = dir.join(format!("cam_0{}_json", v + 1));
+        std::fs::create_dir_all(&folder).unwrap();
+        for (f, people) in world.iter().enumerate() {
+            let mut listed: Vec<Value> = people
+                .iter()
+                .map(|joints| {
+                    let in_camera: Vec<nalgebra::Point3<f64>> =
+                        joints.iter().map(|p| nalgebra::Point3::from(r * p.coords + t)).collect();
+                    let pose = pipeline::observe(&cam, &in_camera.try_into().unwrap());
+                    json!({"person_id": [-1], "pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, &pose))})
+                })
+                .collect();
+            // Each view lists the two people in its own order.
+            if (v + f) % 2 == 1 {
+                listed.reverse();
+            }
+            write(&folder.join(format!("v_{f:012}_keypoints.json")), &json!({"people": listed}));
+        }
+        inputs.push(folder);
+    }
+    let out = dir.join("scene.json");
+    let mut args = vec!["lift"];
+    for i in &inputs {
+        args.extend(["-i", i.to_str().unwrap()]);
+    }
+    args.extend(["-c", calib.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("2 track(s) matched") || stderr(&o).contains("4 track(s) matched"),
+        "{}",
+        stderr(&o)
+    );
+    let lifted: Vec<Value> =
+        (1..=3).map(|v| read_json(&dir.join(format!("scene.cam_0{v}.json")))).collect();
+    // Person p of every view is one true person: its Waist pixel is the
+    // truth's through that view's camera, in every frame.
+    for (v, l) in lifted.iter().enumerate() {
+        let (r, t) = &cams[v];
+        for person in l["people"].as_array().unwrap() {
+            let id = person["id"].as_i64().unwrap() as usize;
+            let frames = person["frames"].as_array().unwrap();
+            let whose = (0..2)
+                .find(|&p| {
+                    let w = cam
+                        .project(&nalgebra::Point3::from(r * world[0][p][0].coords + t))
+                        .unwrap();
+                    let k = &frames[0]["keypoints_px"][0];
+                    (k[0].as_f64().unwrap() - w.x).abs() < 1e-3
+                })
+                .unwrap();
+            for (f, frame) in frames.iter().enumerate() {
+                let w = cam
+                    .project(&nalgebra::Point3::from(r * world[f][whose][0].coords + t))
+                    .unwrap();
+                let k = &frame["keypoints_px"][0];
+                assert!(
+                    (k[0].as_f64().unwrap() - w.x).abs() < 1e-3,
+                    "view {v}, person {id}, frame {f}"
+                );
+            }
+            // The same id is the same person in every view.
+            let first = &lifted[0]["people"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p["id"] == person["id"])
+                .unwrap();
+            let w0 = &first["frames"][0]["joints_world_m"][0];
+            let wv = &frames[0]["joints_world_m"][0];
+            assert!((w0[0].as_f64().unwrap() - wv[0].as_f64().unwrap()).abs() < 0.01);
+            // Step 1 over every view: one set of proportions per person.
+            let ratio = |p: &Value| {
+                let l: Vec<f64> = p["bone_lengths_m"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect();
+                l.iter().map(|x| x / l[0]).collect::<Vec<f64>>()
+            };
+            for (a, b) in ratio(person).iter().zip(ratio(first)) {
+                assert!((a - b).abs() < 1e-9);
+            }
+            // The world frame: the Waist where it is (triangulated from
+            // noise-free 2D), the rest as lifted, in metres.
+            let mut error = 0.0;
+            for (f, frame) in frames.iter().enumerate() {
+                let joints = frame["joints_world_m"].as_array().unwrap();
+                for (j, p) in joints.iter().enumerate() {
+                    let p: Vec<f64> =
+                        p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                    let d = (nalgebra::Point3::new(p[0], p[1], p[2]) - world[f][whose][j]).norm();
+                    // Off only by what the clip smoothing moved it off its ray.
+                    if j == 0 {
+                        assert!(d < 0.005, "view {v}, frame {f}: the Waist is {d} m off");
+                    }
+                    error += d / (15 * FRAMES) as f64;
+                }
+            }
+            assert!(error < 0.15, "view {v}, person {id}: {error} m from the truth on average");
+        }
+    }
+    // Several people without extrinsics cannot be matched; counts must agree.
+    let ron = dir.join("cam.ron");
+    std::fs::write(&ron, CAMERA_RON).unwrap();
+    let bad = dir.join("bad.json");
+    let two = |extra: &[&str]| {
+        let mut args =
+            vec!["lift", "-i", inputs[0].to_str().unwrap(), "-i", inputs[1].to_str().unwrap()];
+        args.extend(extra);
+        run(&args)
+    };
+    let (r, b) = (ron.to_str().unwrap(), bad.to_str().unwrap());
+    let o = two(&["-c", r, "-c", r, "-o", b]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("rotation and translation"), "{}", stderr(&o));
+    let o = two(&["-c", r, "-c", r, "-c", r, "-o", b]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("3 --camera for 2 --input"), "{}", stderr(&o));
+    let o = two(&["-c", calib.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("one file per view"), "{}", stderr(&o));
+    assert!(!dir.join("bad.cam.json").exists());
+}
