@@ -736,7 +736,8 @@ fn read_coco(
     // Frames in image order: numerically when every id is a number.
     let numeric = dets.iter().all(|d| d.numeric.is_some());
     dets.sort_by(|a, b| {
-        let by_image = if numeric { a.numeric.cmp(&b.numeric) } else { a.image.cmp(&b.image) };
+        let by_image =
+            if numeric { a.numeric.cmp(&b.numeric) } else { natural_cmp(&a.image, &b.image) };
         by_image.then(b.score.total_cmp(&a.score))
     });
     let ids: Vec<u64> = dets.iter().filter_map(|d| d.numeric).collect();
@@ -799,6 +800,40 @@ fn read_coco(
     input.people = people_of(path, layout, everyone)?;
     input.notes = notes;
     Ok(input)
+}
+
+/// Orders names as people read them: runs of digits by their value, so that
+/// AlphaPose's `2.jpg` comes before `10.jpg`; the rest by character.
+pub fn natural_cmp(a: &str, b: &str) -> std::cmp::Ordering {
+    use std::cmp::Ordering;
+    let (mut x, mut y) = (a.as_bytes(), b.as_bytes());
+    loop {
+        match (x.first(), y.first()) {
+            (None, None) => return a.cmp(b),
+            (None, Some(_)) => return Ordering::Less,
+            (Some(_), None) => return Ordering::Greater,
+            (Some(p), Some(q)) if p.is_ascii_digit() && q.is_ascii_digit() => {
+                let run = |s: &[u8]| s.iter().take_while(|c| c.is_ascii_digit()).count();
+                let (m, n) = (run(x), run(y));
+                let trim = |s: &[u8]| {
+                    let z = s.iter().take_while(|c| **c == b'0').count();
+                    s[z.min(s.len())..].to_vec()
+                };
+                let (dx, dy) = (trim(&x[..m]), trim(&y[..n]));
+                let by_value = dx.len().cmp(&dy.len()).then_with(|| dx.cmp(&dy));
+                if by_value != Ordering::Equal {
+                    return by_value;
+                }
+                (x, y) = (&x[m..], &y[n..]);
+            }
+            (Some(p), Some(q)) => {
+                if p != q {
+                    return p.cmp(q);
+                }
+                (x, y) = (&x[1..], &y[1..]);
+            }
+        }
+    }
 }
 
 /// Whether sorted numeric image ids look like unrelated images rather than the
@@ -1449,6 +1484,27 @@ mod tests {
         assert_eq!(input.frames[1].detected(), 0);
         assert_eq!(input.image_size, Some((1000, 800)));
         assert_eq!(input.frames[0].get(Joint::Neck).unwrap().pixel(), Point2::new(410.0, 320.0));
+    }
+
+    #[test]
+    fn names_sort_by_their_numbers() {
+        let mut names =
+            ["10.jpg", "2.jpg", "1.jpg", "frame_010.png", "frame_9.png", "0.jpg", "b", "a"];
+        names.sort_by(|a, b| natural_cmp(a, b));
+        assert_eq!(
+            names,
+            ["0.jpg", "1.jpg", "2.jpg", "10.jpg", "a", "b", "frame_9.png", "frame_010.png"]
+        );
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn natural_order_is_numeric_order_for_numbered_names(a in 0u32..100_000, b in 0u32..100_000) {
+            proptest::prop_assert_eq!(natural_cmp(&format!("{a}.jpg"), &format!("{b}.jpg")), a.cmp(&b));
+            if a != b {
+                proptest::prop_assert_eq!(natural_cmp(&format!("img_{a:06}"), &format!("img_{b}")).is_lt(), a < b);
+            }
+        }
     }
 
     #[test]

@@ -1656,3 +1656,46 @@ fn several_calibrated_views_are_lifted_together_and_in_the_world_frame() {
     assert!(stderr(&o).contains("one file per view"), "{}", stderr(&o));
     assert!(!dir.join("bad.cam.json").exists());
 }
+
+#[test]
+fn alphapose_results_follow_idx_in_file_name_order() {
+    // AlphaPose with tracking: image ids are file names, `idx` the person.
+    let dir = scratch("alphapose");
+    let frames = poses(30);
+    let mut dets = Vec::new();
+    for (i, p) in frames.iter().enumerate() {
+        let k = flat(&keypoints(Layout::Coco17, p));
+        let other: Vec<f64> = k.chunks(3).flat_map(|c| [c[0] - 250.0, c[1], c[2]]).collect();
+        dets.push(json!({"image_id": format!("{i}.jpg"), "category_id": 1, "keypoints": k, "score": 2.1, "idx": 4}));
+        dets.push(json!({"image_id": format!("{i}.jpg"), "category_id": 1, "keypoints": other, "score": 2.7, "idx": 9}));
+    }
+    dets.reverse();
+    let input = dir.join("alphapose-results.json");
+    write(&input, &Value::Array(dets));
+    let out = dir.join("poses.json");
+    let o = run(&[
+        "lift",
+        "-i",
+        input.to_str().unwrap(),
+        "--image-size",
+        "1000x1000",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = read_json(&out);
+    let people = v["people"].as_array().unwrap();
+    assert_eq!(people.iter().map(|p| p["id"].as_i64().unwrap()).collect::<Vec<_>>(), [4, 9]);
+    // 2.jpg before 10.jpg: frames in the order of the numbers in their names.
+    let names: Vec<&str> = people[0]["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    let expected: Vec<String> = (0..30).map(|i| format!("{i}.jpg")).collect();
+    assert_eq!(names, expected);
+    let k = &people[0]["frames"][12]["keypoints_px"][Joint::LeftWrist.index()];
+    let want = frames[12].get(Joint::LeftWrist).unwrap().pixel();
+    assert!((k[0].as_f64().unwrap() - want.x).abs() < 1e-6);
+}
