@@ -551,6 +551,23 @@ fn render_draws_svg_png_and_every_kth_frame() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("the file has 20 frames"), "{}", stderr(&o));
+    // A one-person file of earlier versions (g2opose-lifted-v1: the person's
+    // fields at the top level) draws the same picture.
+    let v2 = read_json(&lifted);
+    let mut v1 = v2.clone();
+    let map = v1.as_object_mut().unwrap();
+    map.remove("people");
+    map.insert("format".into(), json!("g2opose-lifted-v1"));
+    for key in ["scale", "bone_lengths_m", "frames"] {
+        map.insert(key.into(), one(&v2)[key].clone());
+    }
+    let old = dir.join("lifted-v1.json");
+    write(&old, &v1);
+    let svg1 = dir.join("one-v1.svg");
+    let o =
+        run(&["render", "-i", old.to_str().unwrap(), "--frame", "5", "-o", svg1.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&svg1).unwrap(), text);
 }
 
 /// One bad input: the exit code, a one-line message naming `needle`, and no
