@@ -1,6 +1,7 @@
 //! Criterion benchmark of the readers, in bytes per second: an OpenPose
 //! directory (one JSON file per frame, BODY_25, as OpenPose writes them) and a
-//! MediaPipe Tasks-API CSV, each of 2,000 frames of the synthetic motion.
+//! MediaPipe Tasks-API CSV, each of 2,000 frames of the synthetic motion; and,
+//! in frames per second, tracking nine people through 2,000 frames.
 //!
 //! `cargo bench -p formats --bench read`; numbers in docs/benchmarks.md.
 
@@ -9,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 use camera::{Camera, Intrinsics};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use formats::keypoints::{ReadOptions, read};
+use formats::keypoints::{Person, ReadOptions, read};
+use formats::track::{TrackParams, track};
 use skeleton::{HeadPoint, Joint, Layout, Pose2, Source};
 
 const FRAMES: usize = 2000;
@@ -96,5 +98,41 @@ fn readers(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-criterion_group!(benches, readers);
+/// Nine people of the synthetic motion side by side on a 1920-pixel-wide
+/// image, each at its own phase, listed in a new order in every frame.
+fn crowd() -> Vec<Vec<Person>> {
+    let camera =
+        Camera::pinhole(Intrinsics::new(1500.0, 1500.0, 960.0, 540.0, 1920, 1080).unwrap());
+    (0..FRAMES)
+        .map(|t| {
+            let mut frame: Vec<Person> = (0..9)
+                .map(|p| {
+                    let pose = pipeline::synthetic::frame(t + 211 * p, 8.0);
+                    let shift = nalgebra::Vector3::new(-4.0 + p as f64, 0.0, 0.0);
+                    let joints = pose.positions_m.map(|q| q + shift);
+                    Person { pose: pipeline::observe(&camera, &joints), track: None, score: 1.0 }
+                })
+                .collect();
+            frame.rotate_left(t % 9);
+            frame
+        })
+        .collect()
+}
+
+fn tracking(c: &mut Criterion) {
+    let people = crowd();
+    let mut group = c.benchmark_group("track");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(FRAMES as u64));
+    group.bench_function("nine_people_2000_frames", |b| {
+        b.iter(|| {
+            let tracks = track(black_box(&people), &TrackParams::default());
+            assert_eq!(tracks.len(), 9);
+            black_box(tracks)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, readers, tracking);
 criterion_main!(benches);
