@@ -290,6 +290,13 @@ fn true_proportions(data: &Dataset, head: HeadPoint) -> Result<Vec<(String, [f64
     Ok(out)
 }
 
+/// The bone-by-bone mean of some proportions; `None` for none.
+fn mean_proportions<'a>(all: impl Iterator<Item = &'a [f64; 14]>) -> Option<[f64; 14]> {
+    let all: Vec<&[f64; 14]> = all.collect();
+    (!all.is_empty())
+        .then(|| std::array::from_fn(|i| all.iter().map(|p| p[i]).sum::<f64>() / all.len() as f64))
+}
+
 /// Reads every selected sequence and makes its 2D inputs, once.
 fn load(
     data: &Dataset,
@@ -301,11 +308,7 @@ fn load(
     let mut out = Vec::new();
     for subject in subjects {
         let cameras = data.cameras(subject).map_err(|e| e.to_string())?;
-        let others: Vec<&[f64; 14]> =
-            truth.iter().filter(|(n, _)| n != subject).map(|(_, p)| p).collect();
-        let prior = (!others.is_empty()).then(|| {
-            std::array::from_fn(|i| others.iter().map(|p| p[i]).sum::<f64>() / others.len() as f64)
-        });
+        let prior = mean_proportions(truth.iter().filter(|(n, _)| n != subject).map(|(_, p)| p));
         let mut s =
             SubjectData { name: subject.clone(), prior, views: Vec::new(), sequences: Vec::new() };
         for entry in
@@ -959,14 +962,11 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
     // the detections and the paper's algorithm (docs/pipeline.md).
     let paper_mode = o.params == Params::paper();
     if o.prior.unwrap_or(o.input != Input::Sh && !paper_mode) {
-        let priors: Vec<[f64; 14]> = loaded.iter().filter_map(|s| s.prior).collect();
-        if priors.is_empty() {
+        // Shown in the report's parameters: the mean of the subjects' priors.
+        o.params.proportion_prior =
+            mean_proportions(loaded.iter().filter_map(|s| s.prior.as_ref()));
+        if o.params.proportion_prior.is_none() {
             eprintln!("--prior others: no other subject in {}: no prior", o.data.display());
-        } else {
-            // Shown in the report's parameters: the mean of the subjects' priors.
-            o.params.proportion_prior = Some(std::array::from_fn(|i| {
-                priors.iter().map(|p| p[i]).sum::<f64>() / priors.len() as f64
-            }));
         }
     } else {
         o.params.proportion_prior = None;

@@ -50,7 +50,7 @@ pub(crate) fn lift_demo() -> Result<Summary, Error> {
     let params = pipeline::Params::default();
     let d_s = params.supposed_depth_m;
     let options = lift::Options { params, height_m: None, progress: false, proportions: None };
-    let lifted = lift::lift(&input, &camera, &options, &mut Vec::new())?;
+    let lifted = lift::lift(&input, &input.frames, &camera, &options, &mut Vec::new())?;
     let mut total = 0.0;
     let mut scored = 0;
     for (f, t) in lifted.frames.iter().zip(&truth.frames) {

@@ -241,14 +241,16 @@ pub(crate) fn undistorted(camera: &Camera, frame: &Pose2) -> (Pose2, usize) {
 }
 
 /// Step 1 over `frames` (undistorted): the proportions and the spine length at
-/// the supposed depth. Still images, and fewer than [`MIN_STEP1_FRAMES`] frames
-/// with a person, get [`pipeline::default_proportions`] (noted for the latter).
+/// the supposed depth. `given` proportions (several views' Step 1) are taken as
+/// they are; else still images, and fewer than [`MIN_STEP1_FRAMES`] frames with
+/// a person, get [`pipeline::default_proportions`] (noted for the latter).
 pub(crate) fn step1(
     path: &Path,
     frames: &[Pose2],
     pinhole: &Camera,
     params: &Params,
     stills: bool,
+    given: Option<[f64; NUM_BONES]>,
     note: &mut dyn FnMut(String),
 ) -> Result<([f64; NUM_BONES], f64), Error> {
     let usable = frames.iter().filter(|f| f.detected() >= params.min_joints).count();
@@ -260,7 +262,9 @@ pub(crate) fn step1(
     }
     let bad = |e: pipeline::Error| Error::input(path, e.to_string());
     // Step 1 needs a clip: one image, or a few frames, cannot give proportions.
-    let proportions = if stills || usable < MIN_STEP1_FRAMES {
+    let proportions = if let Some(p) = given {
+        p
+    } else if stills || usable < MIN_STEP1_FRAMES {
         if !stills {
             note(format!(
                 "only {usable} frame(s) with a person, under the {MIN_STEP1_FRAMES} Step 1 needs: default human proportions (Winter's table; docs/cli.md)"
@@ -276,21 +280,22 @@ pub(crate) fn step1(
     Ok((proportions, spine))
 }
 
-/// Lifts `input` through `camera`.
+/// Lifts one person of `input` through `camera`: `person`, one pose per input
+/// frame (`input.frames`, or one track of `input.people`).
 ///
 /// Distorted pixels are undistorted first and lifted through the pinhole; a
 /// keypoint outside the lens model's invertible region is dropped (counted in
 /// `notes`).
 pub(crate) fn lift(
     input: &Input,
+    person: &[Pose2],
     camera: &Camera,
     options: &Options,
     notes: &mut Vec<String>,
 ) -> Result<Lifted, Error> {
     let pinhole = camera.without_distortion();
     let mut dropped = 0usize;
-    let frames: Vec<Pose2> = input
-        .frames
+    let frames: Vec<Pose2> = person
         .iter()
         .map(|f| {
             let (out, n) = undistorted(camera, f);
@@ -304,9 +309,15 @@ pub(crate) fn lift(
         ));
     }
     let params = &options.params;
-    let (own, spine) =
-        step1(&input.path, &frames, &pinhole, params, input.stills, &mut |n| notes.push(n))?;
-    let proportions = options.proportions.unwrap_or(own);
+    let (proportions, spine) = step1(
+        &input.path,
+        &frames,
+        &pinhole,
+        params,
+        input.stills,
+        options.proportions,
+        &mut |n| notes.push(n),
+    )?;
     let lengths = bone_lengths(&proportions, spine);
     let new_lifter = |lengths| {
         Lifter::new(pinhole, lengths, params.clone())
@@ -381,7 +392,7 @@ pub(crate) fn lift(
     };
     let lifted_frames = out
         .iter()
-        .zip(&input.frames)
+        .zip(person)
         .enumerate()
         .map(|(index, (f, raw))| {
             LiftedFrame::new(index, input.frame_names.get(index).cloned(), f, raw, k_of(index))

@@ -326,8 +326,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     let mut lifted = Vec::with_capacity(tracks.len());
     for t in tracks {
         let mut notes = Vec::new();
-        let one = formats::keypoints::Input { frames: t.frames, ..input.clone() };
-        lifted.push((t.id, lift::lift(&one, &camera, &options, &mut notes)?));
+        lifted.push((t.id, lift::lift(&input, &t.frames, &camera, &options, &mut notes)?));
         for n in &notes {
             let who = if several { format!("person {}: ", t.id) } else { String::new() };
             note(a.quiet, &format!("{who}{n}"));
@@ -350,7 +349,10 @@ fn write_clip(
     match output {
         Some(p) => {
             for (id, text) in &texts {
-                let path = id.map_or_else(|| p.to_path_buf(), |id| output::person_path(p, id));
+                let path = id.map_or_else(
+                    || p.to_path_buf(),
+                    |id| output::tagged_path(p, &format!("p{id}")),
+                );
                 output::write_atomic(&path, text.as_bytes())?;
             }
         }
@@ -380,10 +382,8 @@ fn write_clip(
             clip.lifting_fps,
             match (output, texts.len()) {
                 (Some(p), 1) => format!(" -> {}", p.display()),
-                (Some(p), n) => format!(
-                    " -> {n} files {}",
-                    output::person_path(p, 0).display().to_string().replace(".p0.", ".pID.")
-                ),
+                (Some(p), n) =>
+                    format!(" -> {n} files {}", output::tagged_path(p, "pID").display()),
                 (None, _) => String::new(),
             }
         ),

@@ -71,11 +71,12 @@ pub(crate) fn render(clip: &LiftedClip, kind: Kind) -> Result<Vec<(Option<i64>, 
     }
 }
 
-/// `dir/name.bvh` for person 3 is `dir/name.p3.bvh`.
-pub(crate) fn person_path(path: &Path, id: i64) -> PathBuf {
+/// `dir/name.bvh` tagged `p3` is `dir/name.p3.bvh`: one file of several, for a
+/// person (`pID`) or a view (its name).
+pub(crate) fn tagged_path(path: &Path, tag: &str) -> PathBuf {
     let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
     let ext = path.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
-    path.with_file_name(format!("{stem}.p{id}.{ext}"))
+    path.with_file_name(format!("{stem}.{tag}.{ext}"))
 }
 
 /// A header line (the lifted file without its frames), then one line per

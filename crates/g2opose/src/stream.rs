@@ -124,7 +124,7 @@ pub(crate) fn run(
             // Step 1 over the held frames, then the header line.
             let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
             let (proportions, spine) =
-                lift::step1(path, &frames, &pinhole, &o.params, false, &mut *note)?;
+                lift::step1(path, &frames, &pinhole, &o.params, false, None, &mut *note)?;
             let lengths = bone_lengths(&proportions, spine);
             let k = o.height_m.map_or(1.0, |h| lengths_for_height(&proportions, h)[0] / lengths[0]);
             let l = Lifter::new(pinhole, lengths, o.params.clone())

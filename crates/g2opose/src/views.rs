@@ -10,8 +10,6 @@
 //! the views' Waists are triangulated and each view's pose is scaled about its
 //! camera to meet them (docs/cli.md).
 
-use std::path::{Path, PathBuf};
-
 use camera::Camera;
 use formats::camera_file::{self, Extrinsics, View};
 use formats::keypoints::{Input, ReadOptions};
@@ -27,13 +25,6 @@ use crate::{LiftArgs, lift, note, output};
 /// is under this, in normalized image units (about 20 pixels at a focal length
 /// of 1000 px).
 const EPIPOLAR_GATE: f64 = 0.02;
-
-/// `dir/poses.json` for view `cam_01` is `dir/poses.cam_01.json`.
-pub(crate) fn view_path(path: &Path, view: &str) -> PathBuf {
-    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-    let ext = path.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
-    path.with_file_name(format!("{stem}.{view}.{ext}"))
-}
 
 /// The views of `a`: each `--input` with its camera.
 fn views_of(a: &LiftArgs) -> Result<Vec<View>, Error> {
@@ -201,7 +192,7 @@ pub(crate) fn run(
                 "several views are read from files, not standard input".into(),
             ));
         }
-        output::refuse_overwriting_input(&view_path(out, &view.name), path)?;
+        output::refuse_overwriting_input(&output::tagged_path(out, &view.name), path)?;
         let mut input = formats::keypoints::read(path, read)?;
         for n in &input.notes {
             note(a.quiet, &format!("view {}: {n}", view.name));
@@ -261,9 +252,8 @@ pub(crate) fn run(
             proportions,
         };
         for (v, t) in &seen {
-            let one = Input { frames: t.frames.clone(), ..inputs[*v].clone() };
             let mut notes = Vec::new();
-            let l = lift::lift(&one, &views[*v].camera, &options, &mut notes)?;
+            let l = lift::lift(&inputs[*v], &t.frames, &views[*v].camera, &options, &mut notes)?;
             for n in &notes {
                 note(a.quiet, &format!("view {}, person {id}: {n}", views[*v].name));
             }
@@ -284,7 +274,7 @@ pub(crate) fn run(
         crate::write_clip(
             &clip,
             kind,
-            Some(&view_path(out, &views[v].name)),
+            Some(&output::tagged_path(out, &views[v].name)),
             &a.input[v],
             a.quiet,
         )?;
