@@ -248,7 +248,11 @@ fn inputs_2d(
 struct View {
     action: String,
     camera: camera::Camera,
-    inputs: Vec<Pose2>,
+    /// The 2D as the input gives it.
+    raw: Vec<Pose2>,
+    /// `raw` smoothed by `pipeline::scene::prepare_keypoints` with the run's
+    /// parameters, where its jitter asked for it.
+    smoothed: Option<Vec<Pose2>>,
     truth: Vec<[Point3<f64>; 15]>,
     /// The world's up (H36M world z) in the camera frame, for the scene diagnostics.
     up: nalgebra::Vector3<f64>,
@@ -256,6 +260,17 @@ struct View {
     floor_m: f64,
     /// Frames per second of the sequence.
     fps: f64,
+}
+
+impl View {
+    /// The 2D that `params` lift: smoothed where the run's parameters smoothed
+    /// it, unless `params` switch keypoint smoothing off (an ablation step).
+    fn inputs(&self, params: &Params) -> &[Pose2] {
+        match &self.smoothed {
+            Some(s) if params.keypoint_smoothing_s > 0.0 => s,
+            _ => &self.raw,
+        }
+    }
 }
 
 /// A subject's views, grouped by sequence for Step 1.
@@ -324,6 +339,9 @@ fn load(
                 else {
                     continue;
                 };
+                let mut smoothed = inputs.clone();
+                let kp = pipeline::scene::prepare_keypoints(&mut smoothed, entry.fps, &o.params);
+                let smoothed = kp.sigma_s.is_some().then_some(smoothed);
                 let truth = seq.frames_mm[..frames]
                     .iter()
                     .map(|f| {
@@ -339,7 +357,8 @@ fn load(
                 s.views.push(View {
                     action: entry.action.clone(),
                     camera,
-                    inputs,
+                    raw: inputs,
+                    smoothed,
                     truth,
                     up,
                     floor_m,
@@ -540,7 +559,7 @@ fn lift_view(
     }
     let t = std::time::Instant::now();
     let out = view
-        .inputs
+        .inputs(params)
         .iter()
         .map(|f| lifter.lift(f))
         .collect::<Result<Vec<_>, _>>()
@@ -565,7 +584,7 @@ fn evaluate(
         let actions_2d: Vec<Vec<&[Pose2]>> = s
             .sequences
             .iter()
-            .map(|idx| idx.iter().map(|&i| s.views[i].inputs.as_slice()).collect())
+            .map(|idx| idx.iter().map(|&i| s.views[i].inputs(params)).collect())
             .collect();
         let props =
             pipeline::recover_proportions(&actions_2d, params).map_err(|e| e.to_string())?;
@@ -582,11 +601,11 @@ fn evaluate(
         // and Discussion, against the truth in millimetres.
         let mut length_error = (0.0, 0usize);
         for v in s.views.iter().filter(|v| v.action == "Directions" || v.action == "Discussion") {
-            if v.inputs.len() < 10 {
+            if v.inputs(params).len() < 10 {
                 continue;
             }
             if let Ok(spine10) = pipeline::spine_length_at_depth(
-                &v.inputs[..10],
+                &v.inputs(params)[..10],
                 &v.camera,
                 params.supposed_depth_m,
                 None,
@@ -616,13 +635,13 @@ fn evaluate(
                 }
                 // Per clip, as the command line does: Step 1 from this view alone.
                 let props = if o.per_clip {
-                    pipeline::recover_proportions(&[[v.inputs.as_slice()]], params)
+                    pipeline::recover_proportions(&[[v.inputs(params)]], params)
                         .map_err(|e| e.to_string())?
                 } else {
                     props
                 };
                 let spine = pipeline::spine_length_at_depth(
-                    &v.inputs,
+                    v.inputs(params),
                     &v.camera,
                     params.supposed_depth_m,
                     params.spine_quantile,
@@ -915,13 +934,14 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 6] = [
+    let beyond: [(&'static str, TakeFromBase); 7] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
         ("+prior", |p, b| p.proportion_prior = b.proportion_prior),
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
         ("+smooth", |p, b| p.clip_smoothing_s = b.clip_smoothing_s),
+        ("+smooth 2D", |p, b| p.keypoint_smoothing_s = b.keypoint_smoothing_s),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1142,8 +1162,19 @@ mod tests {
         assert_eq!(
             names,
             [
-                "E_R", "+E_L", "+E_O", "+E_leg", "+E_arm", "+R_leg", "+R_up", "+head", "+ankle",
-                "+bounds", "+exact", "+smooth"
+                "E_R",
+                "+E_L",
+                "+E_O",
+                "+E_leg",
+                "+E_arm",
+                "+R_leg",
+                "+R_up",
+                "+head",
+                "+ankle",
+                "+bounds",
+                "+exact",
+                "+smooth",
+                "+smooth 2D"
             ]
         );
         // The paper's steps end at the paper's mode.

@@ -240,6 +240,54 @@ pub(crate) fn undistorted(camera: &Camera, frame: &Pose2) -> (Pose2, usize) {
     (out, dropped)
 }
 
+/// One person's frames as the lifter takes them, and the clip's frame rate:
+/// undistorted (a keypoint outside the lens model's invertible region is
+/// dropped, with a note) and, for a clip whose 2D jitters more than
+/// `params.keypoint_jitter_px`, smoothed (`pipeline::scene::prepare_keypoints`,
+/// with a note). Without a frame rate in the input the smoothings assume
+/// [`ASSUMED_FPS`], noted.
+pub(crate) fn prepare(
+    input: &Input,
+    person: &[Pose2],
+    camera: &Camera,
+    params: &Params,
+    notes: &mut Vec<String>,
+) -> (Vec<Pose2>, f64) {
+    let mut dropped = 0usize;
+    let mut frames: Vec<Pose2> = person
+        .iter()
+        .map(|f| {
+            let (out, n) = undistorted(camera, f);
+            dropped += n;
+            out
+        })
+        .collect();
+    if dropped > 0 {
+        notes.push(format!(
+            "{dropped} keypoint(s) lie outside the lens model's invertible region: dropped"
+        ));
+    }
+    if input.stills {
+        return (frames, ASSUMED_FPS);
+    }
+    let fps = input.fps.unwrap_or_else(|| {
+        if params.clip_smoothing_s > 0.0 || params.keypoint_smoothing_s > 0.0 {
+            notes.push(format!(
+                "the input gives no frame rate: smoothing over {} s assumes {ASSUMED_FPS} frames per second",
+                params.clip_smoothing_s.max(params.keypoint_smoothing_s)
+            ));
+        }
+        ASSUMED_FPS
+    });
+    let k = pipeline::scene::prepare_keypoints(&mut frames, fps, params);
+    if let (Some(sigma), Some(jitter)) = (k.sigma_s, k.jitter_px) {
+        notes.push(format!(
+            "the 2D jitters by {jitter:.1} px from frame to frame: keypoints smoothed over {sigma} s before lifting (keypoint_smoothing_s)"
+        ));
+    }
+    (frames, fps)
+}
+
 /// Step 1 over `frames` (undistorted): the proportions and the spine length at
 /// the supposed depth. `given` proportions (several views' Step 1) are taken as
 /// they are; else still images, and fewer than [`MIN_STEP1_FRAMES`] frames with
@@ -294,21 +342,8 @@ pub(crate) fn lift(
     notes: &mut Vec<String>,
 ) -> Result<Lifted, Error> {
     let pinhole = camera.without_distortion();
-    let mut dropped = 0usize;
-    let frames: Vec<Pose2> = person
-        .iter()
-        .map(|f| {
-            let (out, n) = undistorted(camera, f);
-            dropped += n;
-            out
-        })
-        .collect();
-    if dropped > 0 {
-        notes.push(format!(
-            "{dropped} keypoint(s) lie outside the lens model's invertible region: dropped"
-        ));
-    }
     let params = &options.params;
+    let (frames, fps) = prepare(input, person, camera, params, notes);
     let (proportions, spine) = step1(
         &input.path,
         &frames,
@@ -366,14 +401,7 @@ pub(crate) fn lift(
         bar.finish_and_clear();
     }
     // A file is a whole clip: smooth it (Params::clip_smoothing_s); stills are not.
-    if params.clip_smoothing_s > 0.0 && !input.stills {
-        let fps = input.fps.unwrap_or_else(|| {
-            notes.push(format!(
-                "the input gives no frame rate: smoothing over {} s assumes {ASSUMED_FPS} frames per second",
-                params.clip_smoothing_s
-            ));
-            ASSUMED_FPS
-        });
+    if !input.stills {
         pipeline::scene::smooth_clip(&mut out, fps, params.clip_smoothing_s, &lengths);
     }
 

@@ -237,10 +237,11 @@ pub(crate) fn run(
             .enumerate()
             .filter_map(|(v, ts)| ts.iter().find(|t| t.id == id).map(|t| (v, t)))
             .collect();
+        // As each view is lifted (its notes come with its lift).
         let undistorted: Vec<Vec<Pose2>> = seen
             .iter()
             .map(|(v, t)| {
-                t.frames.iter().map(|f| lift::undistorted(&views[*v].camera, f).0).collect()
+                lift::prepare(&inputs[*v], &t.frames, &views[*v].camera, &params, &mut Vec::new()).0
             })
             .collect();
         let proportions: Option<[f64; NUM_BONES]> =

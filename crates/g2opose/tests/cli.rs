@@ -1716,3 +1716,73 @@ fn alphapose_results_follow_idx_in_file_name_order() {
     let want = frames[12].get(Joint::LeftWrist).unwrap().pixel();
     assert!((k[0].as_f64().unwrap() - want.x).abs() < 1e-6);
 }
+
+/// A detector that jitters by 5 px: `g2opose lift` measures the jitter, says
+/// so, and smooths the keypoints, which brings the lifted joints' projections
+/// nearer the noise-free 2D than the same clip lifted without
+/// (`keypoint_smoothing_s: 0`); clean 2D is left as it is, with no note.
+#[test]
+fn a_jittery_clip_is_smoothed_before_lifting_and_says_so() {
+    let dir = scratch("jitter");
+    // Seeded standard normals (xorshift and Box-Muller).
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut rng = move || {
+        let (u, v) = (uniform().max(1e-300), uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let frame = |p: &Pose2, rng: &mut dyn FnMut() -> f64, sigma: f64| {
+        let k: Vec<Value> = keypoints(Layout::Model15, p)
+            .iter()
+            .map(|k| json!([k[0] + sigma * rng(), k[1] + sigma * rng(), k[2]]))
+            .collect();
+        Value::Array(k)
+    };
+    let clean = poses(400);
+    let write_clip = |name: &str, frames: Vec<Value>| {
+        let path = dir.join(name);
+        let doc = json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "fps": 50, "frames": frames});
+        write(&path, &doc);
+        path
+    };
+    let jittery =
+        write_clip("jittery.json", clean.iter().map(|p| frame(p, &mut rng, 5.0)).collect());
+    let steady = write_clip("steady.json", clean.iter().map(|p| frame(p, &mut rng, 0.0)).collect());
+    let camera_file = dir.join("camera.ron");
+    std::fs::write(&camera_file, CAMERA_RON).unwrap();
+    let off = dir.join("off.ron");
+    std::fs::write(&off, "(keypoint_smoothing_s: 0.0)").unwrap();
+    // Lifts `input`, returning stderr and how far the lifted joints project
+    // from the noise-free 2D, mean pixels. (Their depth is not compared: on
+    // this adversarial walk a limb takes its mirrored branch for long runs on
+    // small changes of its input, either way.)
+    let lift = |input: &Path, extra: &[&str]| {
+        let out = dir.join("out.json");
+        let args = lift_args(input, &camera_file, &out, extra);
+        let o = run(&strs(&args));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = read_json(&out);
+        let (mut total, mut n) = (0.0, 0);
+        for (i, p) in clean.iter().enumerate() {
+            let j = joints_of(&v, i);
+            for (c, joint) in j.chunks(3).zip(Joint::ALL) {
+                let projected = camera().project(&nalgebra::Point3::new(c[0], c[1], c[2])).unwrap();
+                total += (projected - p.get(joint).unwrap().pixel()).norm();
+                n += 1;
+            }
+        }
+        (stderr(&o), total / f64::from(n))
+    };
+    let (said, smoothed) = lift(&jittery, &[]);
+    assert!(said.contains("keypoints smoothed over 0.1 s"), "{said}");
+    let (said_off, unsmoothed) = lift(&jittery, &["--params", off.to_str().unwrap()]);
+    assert!(!said_off.contains("smoothed"), "{said_off}");
+    assert!(smoothed < 0.85 * unsmoothed, "{smoothed} px smoothed against {unsmoothed} px");
+    let (said, _) = lift(&steady, &[]);
+    assert!(!said.contains("smoothed"), "{said}");
+}

@@ -75,6 +75,17 @@ pub struct Params {
     /// than no smoothing on every tuning subject and input (docs/pipeline.md).
     /// Default: 0.2.
     pub clip_smoothing_s: f64,
+    /// For whole clips: the standard deviation, seconds, of the Gaussian window
+    /// of [`crate::scene::smooth_keypoints`], which callers run over a jittery
+    /// 2D clip before Step 1 and the lift ([`crate::scene::prepare_keypoints`]).
+    /// 0 is off. Chosen leaving subjects out on Human3.6M with 5 px of noise
+    /// (115.6 → 107.2 mm, every subject better; docs/pipeline.md). Default: 0.1.
+    pub keypoint_smoothing_s: f64,
+    /// The 2D jitter ([`crate::scene::keypoint_jitter_px`]) from which a clip's
+    /// keypoints are smoothed, pixels: below it the 2D is clean enough that
+    /// smoothing it only blurs the motion (on motion-capture 2D it cost up to
+    /// 3 mm, on 2 px of noise it was even). Default: 3.
+    pub keypoint_jitter_px: f64,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -184,6 +195,8 @@ impl Default for Params {
             proportion_prior: None,
             exact_bone_lengths: true,
             clip_smoothing_s: 0.2,
+            keypoint_smoothing_s: 0.1,
+            keypoint_jitter_px: 3.0,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -250,13 +263,14 @@ impl Params {
         p.proportion_prior = None;
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
+        p.keypoint_smoothing_s = 0.0;
         p
     }
 
-    /// The streaming lifter with every rule of [`Params::default`] but whole-clip
-    /// smoothing, which needs the frames after the one it smooths.
+    /// The streaming lifter with every rule of [`Params::default`] but the two
+    /// whole-clip smoothings, which need the frames after the one they smooth.
     pub fn streaming() -> Self {
-        Self { clip_smoothing_s: 0.0, ..Self::default() }
+        Self { clip_smoothing_s: 0.0, keypoint_smoothing_s: 0.0, ..Self::default() }
     }
 
     /// Checks every range.
@@ -293,6 +307,14 @@ impl Params {
         }
         if !(self.clip_smoothing_s.is_finite() && (0.0..=10.0).contains(&self.clip_smoothing_s)) {
             return bad("clip_smoothing_s", "must be between 0 and 10 seconds");
+        }
+        if !(self.keypoint_smoothing_s.is_finite()
+            && (0.0..=10.0).contains(&self.keypoint_smoothing_s))
+        {
+            return bad("keypoint_smoothing_s", "must be between 0 and 10 seconds");
+        }
+        if !(self.keypoint_jitter_px.is_finite() && self.keypoint_jitter_px >= 0.0) {
+            return bad("keypoint_jitter_px", "must be a non-negative number of pixels");
         }
         if self.interval == 0 {
             return bad("interval", "must be at least 1");

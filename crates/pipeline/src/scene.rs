@@ -14,7 +14,7 @@
 
 use camera::{Intersections, Ray, dual_point};
 use constraints::{LegRules, Side, is_leg_reversed, leg_joints};
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::{Point2, Point3, Unit, Vector2, Vector3};
 use skeleton::{Joint, Pose3};
 
 /// A plane in the camera frame: the points `X` with `up . X = offset`.
@@ -219,6 +219,93 @@ pub fn smooth_clip(
         smooth_run(&mut frames[start..end], &weights, lengths);
         start = end;
     }
+}
+
+/// Smooths a whole 2D clip before it is lifted: each detected keypoint moves
+/// to the Gaussian-weighted average of the same joint's keypoints within two
+/// standard deviations (`sigma_s`, seconds, at `fps`), each weighted also by
+/// its confidence. A window ends at a frame where the joint was not detected,
+/// so an occlusion or a cut is never averaged across. Confidences are kept.
+/// `sigma_s <= 0` leaves the frames alone.
+pub fn smooth_keypoints(frames: &mut [skeleton::Pose2], fps: f64, sigma_s: f64) {
+    let Some(weights) = gaussian(fps, sigma_s) else { return };
+    let reach = weights.len() - 1;
+    for j in 0..skeleton::NUM_JOINTS {
+        let column: Vec<Option<skeleton::Keypoint>> = frames.iter().map(|f| f.joints[j]).collect();
+        for (i, f) in frames.iter_mut().enumerate() {
+            let Some(k) = column[i] else { continue };
+            let (mut acc, mut total) = (Vector2::zeros(), 0.0);
+            let mut add = |w: f64, q: &skeleton::Keypoint| {
+                acc += w * q.confidence() * q.pixel().coords;
+                total += w * q.confidence();
+            };
+            add(weights[0], &k);
+            for (d, w) in weights.iter().enumerate().skip(1) {
+                match i.checked_sub(d).and_then(|a| column[a]) {
+                    Some(q) => add(*w, &q),
+                    None => break,
+                }
+            }
+            for (d, w) in weights.iter().enumerate().skip(1).take(reach) {
+                match column.get(i + d).copied().flatten() {
+                    Some(q) => add(*w, &q),
+                    None => break,
+                }
+            }
+            f.joints[j] = skeleton::Keypoint::new(Point2::from(acc / total), k.confidence());
+        }
+    }
+}
+
+/// What [`prepare_keypoints`] found and did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeypointSmoothing {
+    /// The clip's measured jitter ([`keypoint_jitter_px`]).
+    pub jitter_px: Option<f64>,
+    /// The smoothing's standard deviation, seconds, if it ran.
+    pub sigma_s: Option<f64>,
+}
+
+/// Smooths a whole 2D clip ([`smooth_keypoints`] at
+/// `params.keypoint_smoothing_s`) when its measured jitter is at least
+/// `params.keypoint_jitter_px`; clean 2D is left alone.
+pub fn prepare_keypoints(
+    frames: &mut [skeleton::Pose2],
+    fps: f64,
+    params: &crate::Params,
+) -> KeypointSmoothing {
+    let jitter_px = keypoint_jitter_px(frames);
+    let on = params.keypoint_smoothing_s > 0.0
+        && jitter_px.is_some_and(|j| j >= params.keypoint_jitter_px);
+    if on {
+        smooth_keypoints(frames, fps, params.keypoint_smoothing_s);
+    }
+    KeypointSmoothing { jitter_px, sigma_s: on.then_some(params.keypoint_smoothing_s) }
+}
+
+/// The 2D clip's frame-to-frame jitter, pixels: a robust standard deviation
+/// of white noise on each coordinate, from the second differences of every
+/// joint over three consecutive detections (`x[t-1] - 2 x[t] + x[t+1]`, whose
+/// noise part has variance `6 sigma^2`): their median absolute value over
+/// `0.6745 sqrt(6)`. Motion adds to it, little at video rates. `None` without
+/// three consecutive detections of any joint.
+pub fn keypoint_jitter_px(frames: &[skeleton::Pose2]) -> Option<f64> {
+    let mut d = Vec::new();
+    for w in frames.windows(3) {
+        for j in 0..skeleton::NUM_JOINTS {
+            if let (Some(a), Some(b), Some(c)) = (w[0].joints[j], w[1].joints[j], w[2].joints[j]) {
+                let s = a.pixel().coords - 2.0 * b.pixel().coords + c.pixel().coords;
+                d.push(s.x.abs());
+                d.push(s.y.abs());
+            }
+        }
+    }
+    if d.is_empty() {
+        return None;
+    }
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(*m / (0.6745 * 6f64.sqrt()))
 }
 
 /// Whether `next`, the frame after `previous`, continues its run: both posed,

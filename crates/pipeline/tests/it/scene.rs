@@ -252,3 +252,108 @@ fn fixed_lag_smoothing_delays_by_its_lag_and_matches_the_clip_when_the_lag_cover
         }
     }
 }
+
+/// The projections of `truth` with seeded Gaussian pixel noise of `sigma_px`.
+fn noisy_2d(truth: &[Pose3], sigma_px: f64, seed: u64) -> Vec<skeleton::Pose2> {
+    let mut rng = graphopt::testing::Rng::new(seed);
+    truth
+        .iter()
+        .map(|t| {
+            let mut p = project(&camera(), t);
+            for k in p.joints.iter_mut().flatten() {
+                let noise = nalgebra::Vector2::new(rng.normal(), rng.normal()) * sigma_px;
+                *k = skeleton::Keypoint::new(k.pixel() + noise, k.confidence()).unwrap();
+            }
+            p
+        })
+        .collect()
+}
+
+/// The mean distance, pixels, of every keypoint of `a` from its twin in `b`.
+fn mean_px(a: &[skeleton::Pose2], b: &[skeleton::Pose2]) -> f64 {
+    let d: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .flat_map(|(p, q)| p.joints.iter().zip(&q.joints))
+        .filter_map(|(x, y)| Some((x.as_ref()?.pixel() - y.as_ref()?.pixel()).norm()))
+        .collect();
+    d.iter().sum::<f64>() / d.len() as f64
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    #[test]
+    fn the_jitter_estimate_finds_the_pixel_noise_of_a_moving_person(
+        sigma in 0.5f64..8.0,
+        seed in 0u64..1000,
+    ) {
+        let truth = synthetic::motion(500, 5.0);
+        let clean: Vec<_> = truth.iter().map(|t| project(&camera(), t)).collect();
+        let motion_only = pipeline::scene::keypoint_jitter_px(&clean).unwrap();
+        prop_assert!(motion_only < 0.3, "the motion alone reads as {motion_only} px");
+        let j = pipeline::scene::keypoint_jitter_px(&noisy_2d(&truth, sigma, seed)).unwrap();
+        prop_assert!((j / sigma - 1.0).abs() < 0.15, "{j} px measured for {sigma} px of noise");
+    }
+}
+
+#[test]
+fn keypoint_smoothing_takes_out_jitter_only_from_a_jittery_clip_and_never_across_a_gap() {
+    let fps = 50.0;
+    let truth = synthetic::motion(500, 5.0);
+    let clean: Vec<_> = truth.iter().map(|t| project(&camera(), t)).collect();
+    let params = Params::default();
+    // Jittery: smoothed, and much nearer the clean projections.
+    let noisy = noisy_2d(&truth, 5.0, 3);
+    let mut smoothed = noisy.clone();
+    let done = pipeline::scene::prepare_keypoints(&mut smoothed, fps, &params);
+    assert_eq!(done.sigma_s, Some(params.keypoint_smoothing_s));
+    let (before, after) = (mean_px(&noisy, &clean), mean_px(&smoothed, &clean));
+    assert!(after < 0.5 * before, "{after} px from the truth against {before} unsmoothed");
+    // Clean 2D (below `keypoint_jitter_px`): left alone.
+    let mut same = noisy_2d(&truth, 1.0, 3);
+    let before = same.clone();
+    let done = pipeline::scene::prepare_keypoints(&mut same, fps, &params);
+    assert!(done.sigma_s.is_none() && done.jitter_px.unwrap() < params.keypoint_jitter_px);
+    assert_eq!(same, before);
+    // Off: left alone, however jittery.
+    let off = Params { keypoint_smoothing_s: 0.0, ..params.clone() };
+    let mut same = noisy.clone();
+    assert!(pipeline::scene::prepare_keypoints(&mut same, fps, &off).sigma_s.is_none());
+    assert_eq!(same, noisy);
+    // A still joint is not moved, and a joint missing from one frame splits
+    // its windows: the Neck at two places either side of its gap keeps both.
+    let mut clip: Vec<skeleton::Pose2> = (0..40).map(|_| clean[0]).collect();
+    let neck = Joint::Neck.index();
+    for (i, f) in clip.iter_mut().enumerate() {
+        let k = f.joints[neck].unwrap();
+        let shift = if i < 20 { 0.0 } else { 50.0 };
+        f.joints[neck] =
+            skeleton::Keypoint::new(k.pixel() + nalgebra::Vector2::new(shift, 0.0), 1.0);
+    }
+    clip[20].joints[neck] = None;
+    let before = clip.clone();
+    pipeline::scene::smooth_keypoints(&mut clip, fps, 0.2);
+    let moved = clip
+        .iter()
+        .zip(&before)
+        .flat_map(|(p, q)| p.joints.iter().zip(&q.joints))
+        .map(|(x, y)| match (x, y) {
+            (Some(x), Some(y)) => (x.pixel() - y.pixel()).norm(),
+            (None, None) => 0.0,
+            _ => f64::INFINITY,
+        })
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-9, "a keypoint moved by {moved} px");
+    // Confidence weighs: a low-confidence outlier moves little, and moves its
+    // neighbours little.
+    let mut clip: Vec<skeleton::Pose2> = (0..40).map(|_| clean[0]).collect();
+    let k = clip[20].joints[neck].unwrap();
+    clip[20].joints[neck] =
+        skeleton::Keypoint::new(k.pixel() + nalgebra::Vector2::new(100.0, 0.0), 0.01);
+    pipeline::scene::smooth_keypoints(&mut clip, fps, 0.1);
+    for f in &clip {
+        let moved = (f.joints[neck].unwrap().pixel() - k.pixel()).norm();
+        assert!(moved < 1.5, "the Neck is {moved} px from where it stood");
+    }
+}
