@@ -168,6 +168,9 @@ pub struct Workspace {
     diag_pos: Vec<usize>,
     diag: Vec<f64>,
     gradient: Vec<f64>,
+    /// `blocks`, `diag` and `gradient` at the state before an LM trial step,
+    /// swapped back when the step is rejected instead of linearizing again.
+    saved: [Vec<f64>; 3],
     step: Vec<f64>,
     residual: Vec<f64>,
     weighted: Vec<f64>,
@@ -331,6 +334,7 @@ impl Workspace {
             solver_choice: solver,
             free_index,
             free_vertices,
+            saved: [vec![0.0; pattern.len], vec![0.0; n], vec![0.0; n]],
             blocks: vec![0.0; pattern.len],
             pattern,
             edge_jac,
@@ -440,6 +444,7 @@ impl Workspace {
                 // Linearize at the trial point right away: an accepted step (the
                 // usual case) then needs no second pass over the edges.
                 self.save_and_apply(graph);
+                self.swap_system();
                 let trial = self.linearize(graph, iteration);
                 if let Ok((new_chi2, new_cost)) = trial {
                     let rho = (cost - new_cost) / predicted;
@@ -456,9 +461,13 @@ impl Workspace {
                         break;
                     }
                 }
-                // Rejected (or not finite): back to the previous state and its system.
+                // Rejected (or not finite): back to the previous state and its
+                // system, kept from before the trial (rejections outnumber
+                // accepted steps two to one in the lifter's solves, so this
+                // saves a linearization in most trials; docs/benchmarks.md).
                 self.restore(graph);
-                self.linearize(graph, iteration)?;
+                self.swap_system();
+                self.backend.load(&self.blocks);
                 report.rejected_steps += 1;
                 rejections += 1;
                 lambda *= nu;
@@ -651,6 +660,7 @@ impl Workspace {
                     .map(|((h, g), hh)| -2.0 * g * h - h * hh)
                     .sum();
                 self.save_and_apply(graph);
+                self.swap_system();
                 let trial = self.linearize(graph, iteration);
                 if let Ok((new_chi2, new_cost)) = trial {
                     let rho = (cost - new_cost) / predicted;
@@ -670,11 +680,12 @@ impl Workspace {
                         break;
                     }
                 }
-                // Rejected: back to the previous state and its system (the trial
-                // overwrote g and H); the two candidate steps still hold, so
-                // only the region shrinks and nothing is refactored.
+                // Rejected: back to the previous state and its system (kept
+                // from before the trial); the two candidate steps still hold,
+                // so only the region shrinks and nothing is refactored.
                 self.restore(graph);
-                self.linearize(graph, iteration)?;
+                self.swap_system();
+                self.backend.load(&self.blocks);
                 report.rejected_steps += 1;
                 rejections += 1;
                 radius = 0.25 * step_norm;
@@ -741,6 +752,14 @@ impl Workspace {
             let (a, b) = (self.pattern.offsets[f], self.pattern.offsets[f + 1]);
             value.oplus_dyn(&self.step[a..b]);
         }
+    }
+
+    /// Swaps the linear system (`blocks`, `diag`, `gradient`) with the saved
+    /// one; the backend is not reloaded.
+    fn swap_system(&mut self) {
+        std::mem::swap(&mut self.blocks, &mut self.saved[0]);
+        std::mem::swap(&mut self.diag, &mut self.saved[1]);
+        std::mem::swap(&mut self.gradient, &mut self.saved[2]);
     }
 
     fn restore(&mut self, graph: &mut Graph) {

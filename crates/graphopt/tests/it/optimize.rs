@@ -150,6 +150,34 @@ fn dogleg_shrinks_its_region_from_a_far_start() {
     assert!(rejected > 0 && exact >= 3, "{rejected} rejected, {exact} exact");
 }
 
+/// A rejected LM step goes back to the system kept from before the trial
+/// (not linearized again): from far starts, where many trials are rejected,
+/// LM still reaches the optimum, one that Gauss-Newton cannot improve on.
+/// Solving after a rejection from the trial's system instead fails this.
+#[test]
+fn lm_after_rejected_steps_solves_from_the_system_it_kept() {
+    let mut rejected = 0;
+    for seed in 0..8 {
+        let mut s = graphopt::testing::point_tree(15, 0.5, seed);
+        let params = Params { max_iterations: 200, ..Params::default() };
+        let r = optimize(&mut s.graph, &params).unwrap();
+        assert!(r.final_chi2 < 1e-4 * r.initial_chi2, "seed {seed}: {r:?}");
+        rejected += r.rejected_steps;
+        // Polishing the LM answer with Gauss-Newton moves it nowhere: it is a
+        // stationary point of the true cost, not of a stale system.
+        let polished = optimize(
+            &mut s.graph,
+            &Params { algorithm: Algorithm::GaussNewton, max_iterations: 5, ..Params::default() },
+        )
+        .unwrap();
+        assert!(
+            polished.final_chi2 >= r.final_chi2 * (1.0 - 1e-3) - 1e-12,
+            "seed {seed}: {r:?} then {polished:?}"
+        );
+    }
+    assert!(rejected > 10, "only {rejected} rejected steps: the test needs rejections");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
     #[test]
