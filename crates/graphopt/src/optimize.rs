@@ -441,33 +441,34 @@ impl Workspace {
                 }
                 let predicted: f64 =
                     self.step.iter().zip(&self.gradient).map(|(d, g)| d * (lambda * d - g)).sum();
-                // Linearize at the trial point right away: an accepted step (the
-                // usual case) then needs no second pass over the edges.
+                // The trial point's cost alone decides; only an accepted step is
+                // linearized (rejections outnumber accepted steps two to one in
+                // the lifter's solves; docs/benchmarks.md). The system of the
+                // state before is kept, in case the linearization fails.
                 self.save_and_apply(graph);
-                self.swap_system();
-                let trial = self.linearize(graph, iteration);
-                if let Ok((new_chi2, new_cost)) = trial {
+                if let Some(new_cost) = self.cost(graph) {
                     let rho = (cost - new_cost) / predicted;
                     if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
-                        let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
-                        lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                        nu = 2.0;
-                        x_norm += step_norm;
-                        accepted = true;
-                        (chi2, cost) = (new_chi2, new_cost);
-                        if gain < params.rel_cost_tol {
-                            stop = Some(Termination::RelativeCost);
+                        self.swap_system();
+                        if let Ok((new_chi2, new_cost)) = self.linearize(graph, iteration) {
+                            let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                            lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                            nu = 2.0;
+                            x_norm += step_norm;
+                            accepted = true;
+                            (chi2, cost) = (new_chi2, new_cost);
+                            if gain < params.rel_cost_tol {
+                                stop = Some(Termination::RelativeCost);
+                            }
+                            break;
                         }
-                        break;
+                        // A non-finite Jacobian: the step is rejected after all.
+                        self.swap_system();
                     }
                 }
-                // Rejected (or not finite): back to the previous state and its
-                // system, kept from before the trial (rejections outnumber
-                // accepted steps two to one in the lifter's solves, so this
-                // saves a linearization in most trials; docs/benchmarks.md).
+                // Rejected (or not finite): back to the previous state, whose
+                // system the backend still holds.
                 self.restore(graph);
-                self.swap_system();
-                self.backend.load(&self.blocks);
                 report.rejected_steps += 1;
                 rejections += 1;
                 lambda *= nu;
@@ -752,6 +753,29 @@ impl Workspace {
             let (a, b) = (self.pattern.offsets[f], self.pattern.offsets[f + 1]);
             value.oplus_dyn(&self.step[a..b]);
         }
+    }
+
+    /// The cost at the graph's state, computed as [`Workspace::linearize`]
+    /// computes it (the same sums in the same order, so the two agree to the
+    /// bit), without the Jacobians; `None` if a residual is not finite.
+    fn cost(&mut self, graph: &Graph) -> Option<f64> {
+        let mut cost = 0.0;
+        for &e in &self.active_edges {
+            let e = e as usize;
+            let edge = &*graph.edges[e];
+            let dim = edge.dim();
+            let vertices = Vertices::new(&graph.values);
+            let r = &mut self.residual[..dim];
+            edge.residual(&vertices, r);
+            if r.iter().any(|x| !x.is_finite()) {
+                return None;
+            }
+            let wr = &mut self.weighted[..dim];
+            edge.information().apply(r, wr);
+            let s: f64 = r.iter().zip(wr.iter()).map(|(a, b)| a * b).sum();
+            cost += robustify(graph.kernels[e].as_ref(), s).0;
+        }
+        Some(cost)
     }
 
     /// Swaps the linear system (`blocks`, `diag`, `gradient`) with the saved
