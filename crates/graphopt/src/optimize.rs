@@ -755,24 +755,17 @@ impl Workspace {
         }
     }
 
-    /// The cost at the graph's state, computed as [`Workspace::linearize`]
-    /// computes it (the same sums in the same order, so the two agree to the
-    /// bit), without the Jacobians; `None` if a residual is not finite.
+    /// The cost at the graph's state, summed as [`Workspace::linearize`] sums
+    /// it (both through [`weighted_residual`], so the two agree to the bit),
+    /// without the Jacobians; `None` if a residual is not finite.
     fn cost(&mut self, graph: &Graph) -> Option<f64> {
         let mut cost = 0.0;
         for &e in &self.active_edges {
             let e = e as usize;
             let edge = &*graph.edges[e];
             let dim = edge.dim();
-            let vertices = Vertices::new(&graph.values);
-            let r = &mut self.residual[..dim];
-            edge.residual(&vertices, r);
-            if r.iter().any(|x| !x.is_finite()) {
-                return None;
-            }
-            let wr = &mut self.weighted[..dim];
-            edge.information().apply(r, wr);
-            let s: f64 = r.iter().zip(wr.iter()).map(|(a, b)| a * b).sum();
+            let (r, wr) = (&mut self.residual[..dim], &mut self.weighted[..dim]);
+            let s = weighted_residual(edge, &Vertices::new(&graph.values), r, wr)?;
             cost += robustify(graph.kernels[e].as_ref(), s).0;
         }
         Some(cost)
@@ -809,11 +802,10 @@ impl Workspace {
             let jac_len = offs[ids.len()];
             let vertices = Vertices::new(&graph.values);
 
-            let r = &mut self.residual[..dim];
-            edge.residual(&vertices, r);
-            if r.iter().any(|x| !x.is_finite()) {
+            let (r, wr) = (&mut self.residual[..dim], &mut self.weighted[..dim]);
+            let Some(s) = weighted_residual(edge, &vertices, r, wr) else {
                 return Err(Error::NonFinite { edge: e, iteration, what: NonFiniteKind::Residual });
-            }
+            };
             let jac = &mut self.jacobian[..jac_len];
             jac.fill(0.0);
             let derivs = edge
@@ -834,9 +826,6 @@ impl Workspace {
             }
 
             let info = edge.information();
-            let wr = &mut self.weighted[..dim];
-            info.apply(r, wr);
-            let s: f64 = r.iter().zip(wr.iter()).map(|(a, b)| a * b).sum();
             let (rho, weight) = robustify(graph.kernels[e].as_ref(), s);
             chi2 += s;
             cost += rho;
@@ -978,6 +967,22 @@ pub(crate) const NUMERIC_STEP: f64 = 6e-6;
 /// Central differences `(e(x oplus h) - e(x oplus -h)) / 2h` for each free vertex
 /// of `edge`, written into `jac` (fixed vertices' blocks are left at zero unless
 /// `free_index` is empty, which means every vertex).
+/// Writes `edge`'s residual at `vertices` into `r` and `Omega r` into `wr`, and
+/// returns `r^T Omega r`; `None` if a residual is not finite.
+fn weighted_residual<E: crate::edge::Edge + ?Sized>(
+    edge: &E,
+    vertices: &Vertices<'_>,
+    r: &mut [f64],
+    wr: &mut [f64],
+) -> Option<f64> {
+    edge.residual(vertices, r);
+    if r.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    edge.information().apply(r, wr);
+    Some(r.iter().zip(wr.iter()).map(|(a, b)| a * b).sum())
+}
+
 pub(crate) fn numeric_jacobians<E: crate::edge::Edge + ?Sized>(
     edge: &E,
     values: &[Box<dyn DynVertex>],

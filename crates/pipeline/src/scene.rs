@@ -229,7 +229,6 @@ pub fn smooth_clip(
 /// `sigma_s <= 0` leaves the frames alone.
 pub fn smooth_keypoints(frames: &mut [skeleton::Pose2], fps: f64, sigma_s: f64) {
     let Some(weights) = gaussian(fps, sigma_s) else { return };
-    let reach = weights.len() - 1;
     for j in 0..skeleton::NUM_JOINTS {
         let column: Vec<Option<skeleton::Keypoint>> = frames.iter().map(|f| f.joints[j]).collect();
         for (i, f) in frames.iter_mut().enumerate() {
@@ -246,7 +245,7 @@ pub fn smooth_keypoints(frames: &mut [skeleton::Pose2], fps: f64, sigma_s: f64) 
                     None => break,
                 }
             }
-            for (d, w) in weights.iter().enumerate().skip(1).take(reach) {
+            for (d, w) in weights.iter().enumerate().skip(1) {
                 match column.get(i + d).copied().flatten() {
                     Some(q) => add(*w, &q),
                     None => break,
