@@ -1,4 +1,5 @@
-//! Criterion benchmark of the streaming lifter on real Human3.6M input: S1
+//! Criterion benchmark of the streaming lifter, and of a whole clip lifted in
+//! both directions (`pipeline::lift_clip`), on real Human3.6M input: S1
 //! Directions 1 through the first camera, the ground truth projected through the
 //! real, distorted camera (as `cargo xtask eval`'s `gt`) and the real Stacked
 //! Hourglass detections (as `sh`), 2000 frames each, one thread, the lifter and
@@ -12,7 +13,9 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use eval::h36m::Dataset;
-use pipeline::{Lifter, Params, bone_lengths, recover_proportions, spine_length_at_depth};
+use pipeline::{
+    Lifter, Params, bone_lengths, lift_clip, recover_proportions, spine_length_at_depth,
+};
 use skeleton::{HeadPoint, Layout, Pose2, RawKeypoint};
 
 const FRAMES: usize = 2000;
@@ -80,6 +83,11 @@ fn lifter(c: &mut Criterion) {
                     black_box(lifter.lift(f).unwrap());
                 }
             })
+        });
+        // The whole-clip mode: both directions (`lift_clip`), frames per second of
+        // the clip, so each frame is lifted twice.
+        group.bench_function(format!("{name}_clip"), |b| {
+            b.iter(|| black_box(lift_clip(camera, &lengths, &params, frames, &mut || {}).unwrap()))
         });
     }
     group.finish();

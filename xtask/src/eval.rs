@@ -548,16 +548,20 @@ fn lift_view(
     params: &Params,
     gt_init: bool,
 ) -> Result<(Vec<pipeline::Frame>, f64), String> {
+    let t = std::time::Instant::now();
+    if !gt_init {
+        let out =
+            pipeline::lift_clip(&view.camera, &lengths, params, view.inputs(params), &mut || {})
+                .map_err(|e| e.to_string())?;
+        return Ok((out, t.elapsed().as_secs_f64()));
+    }
+    // Diagnostic: one forward pass from the true first pose at the supposed scale.
     let mut lifter =
         Lifter::new(view.camera, lengths, params.clone()).map_err(|e| e.to_string())?;
-    if gt_init {
-        // Diagnostic: start from the true first pose at the supposed scale.
-        let scale = params.supposed_depth_m / view.truth[0][0].z;
-        lifter.seed(Some(skeleton::Pose3 {
-            positions_m: view.truth[0].map(|p| Point3::from(p.coords * scale)),
-        }));
-    }
-    let t = std::time::Instant::now();
+    let scale = params.supposed_depth_m / view.truth[0][0].z;
+    lifter.seed(Some(skeleton::Pose3 {
+        positions_m: view.truth[0].map(|p| Point3::from(p.coords * scale)),
+    }));
     let out = view
         .inputs(params)
         .iter()
@@ -934,7 +938,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 7] = [
+    let beyond: [(&'static str, TakeFromBase); 8] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
@@ -942,6 +946,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
         ("+smooth", |p, b| p.clip_smoothing_s = b.clip_smoothing_s),
         ("+smooth 2D", |p, b| p.keypoint_smoothing_s = b.keypoint_smoothing_s),
+        ("+backward", |p, b| p.both_directions = b.both_directions),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1174,7 +1179,8 @@ mod tests {
                 "+bounds",
                 "+exact",
                 "+smooth",
-                "+smooth 2D"
+                "+smooth 2D",
+                "+backward"
             ]
         );
         // The paper's steps end at the paper's mode.
@@ -1198,6 +1204,45 @@ mod tests {
         // Each step changes something.
         for w in steps.windows(2) {
             assert_ne!(w[0].1, w[1].1, "{} -> {}", w[0].0, w[1].0);
+        }
+    }
+
+    /// Each subject's MPJPE (kept frames, mm) from `cargo xtask eval` with
+    /// `extra` arguments, through its JSON report.
+    fn per_subject(data: &std::path::Path, extra: &[&str]) -> Vec<(String, f64)> {
+        let dir = std::env::temp_dir().join(format!("g2opose-xtask-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let report = dir.join(format!("{}.json", extra.len()));
+        let mut a = vec!["--data", data.to_str().unwrap(), "--report", report.to_str().unwrap()];
+        a.extend_from_slice(extra);
+        run(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        let by_subject = v["mpjpe_per_subject_mm"].as_object().unwrap();
+        by_subject.iter().map(|(k, e)| (k.clone(), e.as_f64().unwrap())).collect()
+    }
+
+    #[test]
+    fn the_backward_pass_lowers_every_subjects_error_on_real_data() {
+        let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/h36m");
+        if !data.join("index.json").exists() {
+            eprintln!("skipped: {} is absent", data.display());
+            return;
+        }
+        let forward_only =
+            std::env::temp_dir().join(format!("g2opose-forward-{}.ron", std::process::id()));
+        std::fs::write(&forward_only, "(both_directions: false)").unwrap();
+        let common = ["--input", "gt", "--actions", "Directions"];
+        let both = per_subject(&data, &common);
+        let mut forward = common.to_vec();
+        forward.extend(["--params", forward_only.to_str().unwrap()]);
+        let forward = per_subject(&data, &forward);
+        assert_eq!(both.len(), forward.len());
+        assert!(!both.is_empty());
+        // Measured: S1 93.8 -> 82.0, S5 82.7 -> 78.2, S6 101.7 -> 89.3,
+        // S7 71.2 -> 67.9, S8 63.3 -> 61.1 mm (docs/pipeline.md).
+        for ((s, b), (_, f)) in both.iter().zip(&forward) {
+            assert!(b < f, "{s}: both directions {b:.1} mm, forward only {f:.1} mm");
         }
     }
 

@@ -358,11 +358,12 @@ pub(crate) fn lift(
         Lifter::new(pinhole, lengths, params.clone())
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))
     };
-    let mut lifter = new_lifter(lengths)?;
-
+    // A clip is lifted forward and, with `both_directions`, backward too.
+    let passes =
+        if !input.stills && params.both_directions && params.interval == 1 { 2 } else { 1 };
     let bar =
         (options.progress && std::io::stderr().is_terminal() && frames.len() >= 2000).then(|| {
-            let bar = indicatif::ProgressBar::new(frames.len() as u64);
+            let bar = indicatif::ProgressBar::new((passes * frames.len()) as u64);
             bar.set_style(
                 indicatif::ProgressStyle::with_template(
                     "lifting {bar:40} {pos}/{len} frames {per_sec} {eta}",
@@ -375,8 +376,8 @@ pub(crate) fn lift(
     let mut out = Vec::with_capacity(frames.len());
     // Each still's spine at the supposed depth, for its own scale.
     let mut spines = Vec::with_capacity(if input.stills { frames.len() } else { 0 });
-    for (i, f) in frames.iter().enumerate() {
-        if input.stills {
+    if input.stills {
+        for (i, f) in frames.iter().enumerate() {
             // Each image from scratch: its own scale (the spine at the supposed
             // depth from this image), no warm start, no continuity guards.
             let own = spine_length_at_depth(
@@ -387,14 +388,23 @@ pub(crate) fn lift(
             )
             .unwrap_or(spine);
             spines.push(own);
-            lifter = new_lifter(bone_lengths(&proportions, own))?;
+            let mut lifter = new_lifter(bone_lengths(&proportions, own))?;
+            out.push(
+                lifter.lift(f).map_err(|e| Error::input(&input.path, format!("frame {i}: {e}")))?,
+            );
         }
-        out.push(lifter.lift(f).map_err(|e| Error::input(&input.path, format!("frame {i}: {e}")))?);
-        if let Some(bar) = &bar
-            && i % 512 == 0
-        {
-            bar.set_position(i as u64);
-        }
+    } else {
+        let mut done = 0u64;
+        let mut tick = || {
+            done += 1;
+            if let Some(bar) = &bar
+                && done.is_multiple_of(512)
+            {
+                bar.set_position(done);
+            }
+        };
+        out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, &mut tick)
+            .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
     }
     let seconds = start.elapsed().as_secs_f64();
     if let Some(bar) = bar {

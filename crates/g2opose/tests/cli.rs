@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 87.5 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 84.5 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 87.5).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 84.5).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -1070,12 +1070,22 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
         check_lifted(&v, n);
         assert_eq!(one(&v)["frames"][5]["gap"], true, "{name}");
         assert_eq!(one(&v)["frames"][9]["gap"], true, "{name}");
+        let flat = |v: &Value, f: usize| -> Vec<f64> {
+            let k = one(v)["frames"][f]["keypoints_px"].as_array().unwrap().clone();
+            k.iter().flat_map(|p| p.as_array().unwrap().iter().filter_map(Value::as_f64)).collect()
+        };
         for f in (0..n).filter(|f| *f != 5 && *f != 9) {
+            // The same keypoints, up to the last bit of a decimal round trip.
+            let (a, b) = (flat(&reference, f), flat(&v, f));
+            assert_eq!(a.len(), b.len(), "{name} frame {f}");
+            let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-6, "{name} frame {f}: keypoints {worst} px from the JSON's");
+            // The solves stop at a relative tolerance, so their result depends on
+            // their start by up to millimetres, and a warm start carries the last
+            // bit on: the backward pass moves this clip's frame 10 by 3 mm.
             let (a, b) = (joints_of(&reference, f), joints_of(&v, f));
             let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-            // Equal input up to the last bit of a decimal round trip; the
-            // iterative solves carry that to a few nanometres.
-            assert!(worst < 1e-6, "{name} frame {f}: {worst} m from the JSON's");
+            assert!(worst < 0.01, "{name} frame {f}: {worst} m from the JSON's");
         }
         if name == "tasks.csv" {
             assert!((v["fps"].as_f64().unwrap() - 25.0).abs() < 1e-9, "{}", v["fps"]);

@@ -1,20 +1,126 @@
-//! Many independent sequences in parallel, one lifter each.
+//! Whole clips: one lifter forward and, with [`Params::both_directions`], one
+//! backward, combined frame by frame; many independent clips in parallel.
 
 use camera::Camera;
 use rayon::prelude::*;
-use skeleton::{NUM_BONES, Pose2};
+use skeleton::{Joint, NUM_BONES, Pose2, Pose3};
 
 use crate::error::Error;
-use crate::lifter::{Frame, Lifter};
+use crate::lifter::{Frame, LEG_JOINTS, Lifter, UPPER_FIXED, UPPER_JOINTS};
 use crate::params::Params;
 
-/// Lifts independent sequences (each a person seen by `camera`, with bone
-/// lengths `lengths_m`) in parallel across the cores, one [`Lifter`] each; the
-/// output is in input order and the same as lifting them one by one.
+/// The upper body of one pass goes onto the other pass's legs only when the
+/// Waist and hips of the two lie within this distance, metres at the supposed
+/// depth's scale (a tenth of a hip width): it was solved with its own hips
+/// fixed. On Human3.6M any tolerance from 1 cm up scores within 0.1 mm of
+/// another; on the synthetic demo 3 cm gave 84.5 mm and no limit 86.1
+/// (docs/pipeline.md).
+pub const HIP_TOLERANCE_M: f64 = 0.03;
+
+/// Two passes agree on a part of the pose when each of its joints lies within
+/// this distance in both, metres at the supposed depth's scale. Such a part is
+/// the forward pass's: the passes found the same solution, up to the solver's
+/// tolerance, and a choice between them by cost would only follow rounding.
+pub const AGREE_M: f64 = 0.01;
+
+/// Lifts one whole clip (a person seen by `camera`, with bone lengths
+/// `lengths_m`) frame by frame in order, and with [`Params::both_directions`]
+/// (and `interval` 1) a second time from the last frame to the first.
+///
+/// Each frame then takes its legs (the Waist, hips, knees and ankles) from the
+/// pass whose leg solve ended at the lower cost, and its upper body from the
+/// pass whose upper-body solve did ([`crate::StageReport::cost`]), where the
+/// passes differ on that part (by more than [`AGREE_M`]), provided the
+/// two passes' Waist and hips lie within [`HIP_TOLERANCE_M`]; otherwise the whole
+/// pose comes from the legs' pass. `diagnostics.backward` says which parts came
+/// from the backward pass; the other diagnostics are those of the legs' pass,
+/// but `reinitialized` and `jump`, which say where the input itself breaks, are
+/// the forward pass's. A frame that only one pass could solve keeps that pass's
+/// pose. `progress` is called once per frame lifted, by either pass.
 ///
 /// # Errors
 ///
-/// The first error of any sequence.
+/// A lifter's error ([`Lifter::new`], [`Lifter::lift`]).
+pub fn lift_clip(
+    camera: &Camera,
+    lengths_m: &[f64; NUM_BONES],
+    params: &Params,
+    frames: &[Pose2],
+    progress: &mut dyn FnMut(),
+) -> Result<Vec<Frame>, Error> {
+    let mut pass = |order: &mut dyn Iterator<Item = &Pose2>| -> Result<Vec<Frame>, Error> {
+        let mut lifter = Lifter::new(*camera, *lengths_m, params.clone())?;
+        order
+            .map(|f| {
+                progress();
+                lifter.lift(f)
+            })
+            .collect()
+    };
+    let mut out = pass(&mut frames.iter())?;
+    if params.both_directions && params.interval == 1 {
+        let backward = pass(&mut frames.iter().rev())?;
+        for (f, b) in out.iter_mut().zip(backward.into_iter().rev()) {
+            *f = combine(f, &b, params.exact_bone_lengths.then_some(lengths_m));
+        }
+    }
+    Ok(out)
+}
+
+/// One frame of the forward pass `f` and of the backward pass `b`, combined as
+/// [`lift_clip`] says; `lengths` re-exacts the bones of a combined pose.
+fn combine(f: &Frame, b: &Frame, lengths: Option<&[f64; NUM_BONES]>) -> Frame {
+    let (pf, pb) = match (f.pose, b.pose) {
+        (Some(pf), Some(pb)) => (pf, pb),
+        (None, Some(_)) => return from_backward(f, b, [true, true]),
+        _ => return *f,
+    };
+    let differ =
+        |joints: &[Joint]| joints.iter().any(|&j| (pf.get(j) - pb.get(j)).norm() > AGREE_M);
+    let legs_b = differ(&LEG_JOINTS) && b.diagnostics.legs.cost < f.diagnostics.legs.cost;
+    let upper_b =
+        differ(&UPPER_JOINTS[UPPER_FIXED..]) && b.diagnostics.upper.cost < f.diagnostics.upper.cost;
+    let (legs, upper) = if legs_b { (&pb, &pf) } else { (&pf, &pb) };
+    if legs_b == upper_b || hips_apart(legs, upper) > HIP_TOLERANCE_M {
+        return if legs_b { from_backward(f, b, [true, true]) } else { *f };
+    }
+    let mut pose = *legs;
+    for &j in &UPPER_JOINTS[UPPER_FIXED..] {
+        pose.positions_m[j.index()] = upper.get(j);
+    }
+    if let Some(lengths) = lengths {
+        crate::scene::exact_lengths(&mut pose, lengths);
+    }
+    let mut out = if legs_b { from_backward(f, b, [true, false]) } else { *f };
+    out.diagnostics.backward = [legs_b, upper_b];
+    out.pose = Some(pose);
+    out
+}
+
+/// The backward frame `b` with the forward frame `f`'s input flags.
+fn from_backward(f: &Frame, b: &Frame, parts: [bool; 2]) -> Frame {
+    let mut out = *b;
+    out.diagnostics.reinitialized = f.diagnostics.reinitialized;
+    out.diagnostics.jump = f.diagnostics.jump;
+    out.diagnostics.backward = parts;
+    out
+}
+
+/// The largest distance between the two poses' Waists and hips.
+fn hips_apart(a: &Pose3, b: &Pose3) -> f64 {
+    [Joint::Waist, Joint::LeftHip, Joint::RightHip]
+        .iter()
+        .map(|&j| (a.get(j) - b.get(j)).norm())
+        .fold(0.0, f64::max)
+}
+
+/// Lifts independent clips (each a person seen by `camera`, with bone lengths
+/// `lengths_m`) in parallel across the cores, each with [`lift_clip`]; the output
+/// is in input order and the same as lifting them one by one.
+///
+/// # Errors
+///
+/// The first error of any clip.
 pub fn lift_sequences(
     camera: &Camera,
     lengths_m: &[f64; NUM_BONES],
@@ -23,9 +129,6 @@ pub fn lift_sequences(
 ) -> Result<Vec<Vec<Frame>>, Error> {
     sequences
         .par_iter()
-        .map(|frames| {
-            let mut lifter = Lifter::new(*camera, *lengths_m, params.clone())?;
-            frames.iter().map(|f| lifter.lift(f)).collect()
-        })
+        .map(|frames| lift_clip(camera, lengths_m, params, frames, &mut || {}))
         .collect()
 }

@@ -110,6 +110,9 @@ pub struct Diagnostics {
     pub swaps: [bool; 2],
     /// The solve failed numerically twice (warm and fresh): the frame is a gap.
     pub failed: bool,
+    /// Which parts of the pose, legs and upper body, [`crate::lift_clip`] took
+    /// from its backward pass, whose solve of that part ended at a lower cost.
+    pub backward: [bool; 2],
 }
 
 /// One lifted frame.
@@ -190,7 +193,7 @@ struct Stage {
     waist_prior: Option<EdgeId>,
 }
 
-const LEG_JOINTS: [Joint; 7] = [
+pub(crate) const LEG_JOINTS: [Joint; 7] = [
     Joint::Waist,
     Joint::LeftHip,
     Joint::LeftKnee,
@@ -201,7 +204,7 @@ const LEG_JOINTS: [Joint; 7] = [
 ];
 /// The joints of the upper-body solve: the Waist and hips first, fixed at their
 /// leg-solve values (`UPPER_FIXED` of them), then the free joints.
-const UPPER_JOINTS: [Joint; 11] = [
+pub(crate) const UPPER_JOINTS: [Joint; 11] = [
     Joint::Waist,
     Joint::LeftHip,
     Joint::RightHip,
@@ -214,7 +217,7 @@ const UPPER_JOINTS: [Joint; 11] = [
     Joint::RightElbow,
     Joint::RightWrist,
 ];
-const UPPER_FIXED: usize = 3;
+pub(crate) const UPPER_FIXED: usize = 3;
 
 /// The G2O-Pose lifter for one person seen by one camera: built once with the
 /// person's bone lengths, then fed one 2D frame at a time ([`Lifter::lift`]).

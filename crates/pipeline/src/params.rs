@@ -86,6 +86,17 @@ pub struct Params {
     /// smoothing it only blurs the motion (on motion-capture 2D it cost up to
     /// 3 mm, on 2 px of noise it was even). Default: 3.
     pub keypoint_jitter_px: f64,
+    /// For whole clips ([`crate::lift_clip`]; not the streaming `Lifter`): lift
+    /// the clip a second time backwards in time and take each frame's legs and
+    /// upper body from the pass whose solve of them ended at the lower cost (not
+    /// in the paper). A limb that takes the wrong depth branch where its two solutions
+    /// meet stays there until they meet again; the backward pass meets the same
+    /// points from the other side and makes other mistakes, and the cost (its
+    /// soft terms: depth order, suppression, orientation) tells them apart more
+    /// often than not. Every Human3.6M subject and input better (ground truth
+    /// 97.9 → 93.0 mm; docs/pipeline.md), for twice the lifting time. Off with
+    /// `interval` above 1. Default: on.
+    pub both_directions: bool,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -197,6 +208,7 @@ impl Default for Params {
             clip_smoothing_s: 0.2,
             keypoint_smoothing_s: 0.1,
             keypoint_jitter_px: 3.0,
+            both_directions: true,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -264,13 +276,20 @@ impl Params {
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
         p.keypoint_smoothing_s = 0.0;
+        p.both_directions = false;
         p
     }
 
-    /// The streaming lifter with every rule of [`Params::default`] but the two
-    /// whole-clip smoothings, which need the frames after the one they smooth.
+    /// The streaming lifter with every rule of [`Params::default`] but the
+    /// three whole-clip ones (the two smoothings and the backward pass), which
+    /// need the frames after the one they shape.
     pub fn streaming() -> Self {
-        Self { clip_smoothing_s: 0.0, keypoint_smoothing_s: 0.0, ..Self::default() }
+        Self {
+            clip_smoothing_s: 0.0,
+            keypoint_smoothing_s: 0.0,
+            both_directions: false,
+            ..Self::default()
+        }
     }
 
     /// Checks every range.

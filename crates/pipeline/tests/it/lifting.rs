@@ -1,8 +1,8 @@
 //! The lifter on a synthetic motion, and its contracts.
 
 use pipeline::{
-    Lifter, Params, bone_lengths, lift_sequences, recover_proportions, spine_length_at_depth,
-    synthetic,
+    Frame, Lifter, Params, bone_lengths, lift_clip, lift_sequences, recover_proportions,
+    spine_length_at_depth, synthetic,
 };
 use skeleton::{Joint, Pose2};
 
@@ -68,9 +68,76 @@ fn the_batch_helper_equals_one_by_one() {
     let params = Params::default();
     let batch = lift_sequences(&camera(), &synthetic::LENGTHS_M, &params, &sequences).unwrap();
     for (seq, out) in sequences.iter().zip(&batch) {
-        let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, params.clone()).unwrap();
-        let one: Vec<_> = seq.iter().map(|f| lifter.lift(f).unwrap()).collect();
+        let one = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, seq, &mut || {}).unwrap();
         assert_eq!(&one, out);
+    }
+}
+
+/// Lifts `inputs` one frame at a time, in the given order.
+fn one_pass<'a>(inputs: impl Iterator<Item = &'a Pose2>, params: &Params) -> Vec<Frame> {
+    let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, params.clone()).unwrap();
+    inputs.map(|f| lifter.lift(f).unwrap()).collect()
+}
+
+#[test]
+fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
+    use skeleton::Joint::*;
+    let (_, inputs) = frames(300);
+    let params = Params::default();
+    let mut calls = 0;
+    let clip =
+        lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &mut || calls += 1).unwrap();
+    assert_eq!(calls, 2 * inputs.len(), "both passes report progress");
+    let forward = one_pass(inputs.iter(), &params);
+    let mut backward = one_pass(inputs.iter().rev(), &params);
+    backward.reverse();
+    let (legs, upper) = (
+        [Waist, LeftHip, LeftKnee, LeftAnkle, RightHip, RightKnee, RightAnkle],
+        [Neck, Head, LeftShoulder, LeftElbow, LeftWrist, RightShoulder, RightElbow, RightWrist],
+    );
+    let (mut from_backward, mut mixed) = (0, 0);
+    for ((c, f), b) in clip.iter().zip(&forward).zip(&backward) {
+        let [legs_b, upper_b] = c.diagnostics.backward;
+        let (pf, pb) = (f.pose.unwrap(), b.pose.unwrap());
+        let differ = |joints: &[skeleton::Joint]| {
+            joints.iter().any(|&j| (pf.get(j) - pb.get(j)).norm() > pipeline::AGREE_M)
+        };
+        // Where the passes agree on a part, it is the forward pass's.
+        assert_eq!(legs_b, differ(&legs) && b.diagnostics.legs.cost < f.diagnostics.legs.cost);
+        // Where the input breaks is the forward pass's to say.
+        assert_eq!(c.diagnostics.reinitialized, f.diagnostics.reinitialized);
+        let pose = c.pose.unwrap();
+        let pass = |backward: bool| if backward { b.pose.unwrap() } else { f.pose.unwrap() };
+        for j in legs {
+            assert!((pose.get(j) - pass(legs_b).get(j)).norm() < 1e-9, "{j:?}");
+        }
+        if upper_b != legs_b {
+            mixed += 1;
+            assert_eq!(
+                upper_b,
+                differ(&upper) && b.diagnostics.upper.cost < f.diagnostics.upper.cost
+            );
+            // Moved onto the other pass's hips, at most about as far as those lay apart.
+            for j in upper {
+                let moved = (pose.get(j) - pass(upper_b).get(j)).norm();
+                assert!(moved < 3.0 * pipeline::HIP_TOLERANCE_M, "{j:?} moved {moved} m");
+            }
+        }
+        for (got, want) in pose.bone_lengths_m().iter().zip(&synthetic::LENGTHS_M) {
+            assert!((got - want).abs() < 1e-6 * want, "bone {got} against {want}");
+        }
+        from_backward += usize::from(legs_b);
+    }
+    // The walk crosses the image plane often: the passes disagree somewhere.
+    assert!(from_backward > 0 && from_backward < inputs.len(), "{from_backward} backward");
+    assert!(mixed > 0, "no frame mixes the passes");
+    // Without the option, or with interval sampling, the clip is the forward pass.
+    for params in [
+        Params { both_directions: false, ..Params::default() },
+        Params { interval: 2, ..Params::default() },
+    ] {
+        let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &mut || {});
+        assert_eq!(clip.unwrap(), one_pass(inputs.iter(), &params));
     }
 }
 
