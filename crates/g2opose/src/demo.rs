@@ -76,13 +76,13 @@ pub(crate) fn run(picture: &Path) -> Result<(), Error> {
     // Check the picture's type before the work.
     render::Picture::of(picture)?;
     let s = lift_demo()?;
-    println!(
-        "g2opose demo: lifted {} frames of a synthetic walk, turn and arm raise (1.5 px noise)",
-        s.frames
-    );
-    println!("  MPJPE (Eq. 37, root-aligned): {:.1} mm", s.mpjpe_mm);
-    println!("  frames with a reverse-joint correction: {}", s.corrected);
-    println!("  speed: {:.0} frames/s on one thread (the paper: 32)", s.fps);
+    say(&format!(
+        "g2opose demo: lifted {} frames of a synthetic walk, turn and arm raise (1.5 px noise)\n\
+         \x20 MPJPE (Eq. 37, root-aligned): {:.1} mm\n\
+         \x20 frames with a reverse-joint correction: {}\n\
+         \x20 speed: {:.0} frames/s on one thread (the paper: 32)\n",
+        s.frames, s.mpjpe_mm, s.corrected, s.fps
+    ));
     let middle = &s.lifted.frames[s.frames / 2];
     let camera = s.lifted.camera.to_camera(Path::new("fixtures/demo/keypoints.json"))?;
     let scene = render::frame_scene(
@@ -91,6 +91,13 @@ pub(crate) fn run(picture: &Path) -> Result<(), Error> {
         &format!("g2opose demo, frame {}", middle.index),
     );
     output::write_atomic(picture, &render::encode(&scene, picture)?)?;
-    println!("  picture: {}", picture.display());
+    say(&format!("  picture: {}\n", picture.display()));
     Ok(())
+}
+
+/// Writes `text` to stdout. A reader that went away (`g2opose demo | head -1`)
+/// is not an error: the picture is still drawn.
+fn say(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }

@@ -143,6 +143,19 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
+    // A reader that goes away (`g2opose demo | head -1`) is no error, and the
+    // picture is still drawn.
+    std::fs::remove_file(&picture).unwrap();
+    let mut child = bin()
+        .args(["demo", "--output", picture.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
+    assert!(picture.exists());
 }
 
 #[test]
