@@ -85,10 +85,12 @@ fn lifter(c: &mut Criterion) {
             })
         });
         // The whole-clip mode: both directions (`lift_clip`), frames per second of
-        // the clip, so each frame is lifted twice.
-        group.bench_function(format!("{name}_clip"), |b| {
-            b.iter(|| black_box(lift_clip(camera, &lengths, &params, frames, &mut || {}).unwrap()))
-        });
+        // the clip, so each frame is lifted twice: on one thread, and with its
+        // two passes on two.
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let clip = || black_box(lift_clip(camera, &lengths, &params, frames, &|| {}).unwrap());
+        group.bench_function(format!("{name}_clip"), |b| b.iter(|| one.install(clip)));
+        group.bench_function(format!("{name}_clip_two_threads"), |b| b.iter(clip));
     }
     group.finish();
 }

@@ -550,9 +550,8 @@ fn lift_view(
 ) -> Result<(Vec<pipeline::Frame>, f64), String> {
     let t = std::time::Instant::now();
     if !gt_init {
-        let out =
-            pipeline::lift_clip(&view.camera, &lengths, params, view.inputs(params), &mut || {})
-                .map_err(|e| e.to_string())?;
+        let out = pipeline::lift_clip(&view.camera, &lengths, params, view.inputs(params), &|| {})
+            .map_err(|e| e.to_string())?;
         return Ok((out, t.elapsed().as_secs_f64()));
     }
     // Diagnostic: one forward pass from the true first pose at the supposed scale.
@@ -1018,7 +1017,12 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_message("lifting");
-    let main = evaluate(&loaded, &o.params, &o, Pass::Timed, &bar)?;
+    // One thread, `lift_clip`'s two passes included.
+    let main = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| e.to_string())?
+        .install(|| evaluate(&loaded, &o.params, &o, Pass::Timed, &bar))?;
     // The same lifting on all cores (rayon), timed alone.
     bar.set_message("all cores");
     let all_threads_seconds = {

@@ -80,7 +80,7 @@ pub(crate) fn run(picture: &Path) -> Result<(), Error> {
         "g2opose demo: lifted {} frames of a synthetic walk, turn and arm raise (1.5 px noise)\n\
          \x20 MPJPE (Eq. 37, root-aligned): {:.1} mm\n\
          \x20 frames with a reverse-joint correction: {}\n\
-         \x20 speed: {:.0} frames/s on one thread (the paper: 32)\n",
+         \x20 speed: {:.0} frames/s, forward and backward on up to two threads (the paper: 32)\n",
         s.frames, s.mpjpe_mm, s.corrected, s.fps
     ));
     let middle = &s.lifted.frames[s.frames / 2];

@@ -116,6 +116,10 @@ pub(crate) struct FrameDiagnostics {
     pub(crate) cost: [f64; 2],
     /// LM iterations of the two solves.
     pub(crate) iterations: [usize; 2],
+    /// Whether the legs and the upper body came from the backward pass of a
+    /// whole clip (`both_directions`); absent in files written before it.
+    #[serde(default)]
+    pub(crate) backward: [bool; 2],
 }
 
 impl LiftedFrame {
@@ -177,6 +181,7 @@ impl FrameDiagnostics {
             corrections,
             cost: [d.legs.cost, d.upper.cost],
             iterations: [d.legs.iterations, d.upper.iterations],
+            backward: d.backward,
         }
     }
 }
@@ -394,16 +399,16 @@ pub(crate) fn lift(
             );
         }
     } else {
-        let mut done = 0u64;
-        let mut tick = || {
-            done += 1;
+        let done = std::sync::atomic::AtomicU64::new(0);
+        let tick = || {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if let Some(bar) = &bar
-                && done.is_multiple_of(512)
+                && n.is_multiple_of(512)
             {
-                bar.set_position(done);
+                bar.set_position(n);
             }
         };
-        out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, &mut tick)
+        out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, &tick)
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
     }
     let seconds = start.elapsed().as_secs_f64();

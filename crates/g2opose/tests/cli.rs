@@ -502,6 +502,14 @@ fn real_h36m_detections_find_their_camera() {
     let v = read_json(&out);
     check_lifted(&v, 1612);
     assert!(v["camera"]["distortion"]["h36m"].is_object());
+    // A whole clip: some frames take a part from the backward pass, most not all.
+    let from_backward = one(&v)["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["diagnostics"]["backward"].as_array().unwrap().contains(&json!(true)))
+        .count();
+    assert!(from_backward > 0 && from_backward < 1612, "{from_backward} frames");
 }
 
 #[test]

@@ -32,11 +32,14 @@ pub const AGREE_M: f64 = 0.01;
 /// pass whose upper-body solve did ([`crate::StageReport::cost`]), where the
 /// passes differ on that part (by more than [`AGREE_M`]), provided the
 /// two passes' Waist and hips lie within [`HIP_TOLERANCE_M`]; otherwise the whole
-/// pose comes from the legs' pass. `diagnostics.backward` says which parts came
+/// pose comes from the legs' pass. The two passes are independent and run in
+/// parallel (`rayon::join`: on one thread inside a one-thread pool), so the
+/// result does not depend on the threads. `diagnostics.backward` says which parts came
 /// from the backward pass; the other diagnostics are those of the legs' pass,
 /// but `reinitialized` and `jump`, which say where the input itself breaks, are
 /// the forward pass's. A frame that only one pass could solve keeps that pass's
-/// pose. `progress` is called once per frame lifted, by either pass.
+/// pose. `progress` is called once per frame lifted, by either pass, from
+/// either thread.
 ///
 /// # Errors
 ///
@@ -46,9 +49,9 @@ pub fn lift_clip(
     lengths_m: &[f64; NUM_BONES],
     params: &Params,
     frames: &[Pose2],
-    progress: &mut dyn FnMut(),
+    progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Frame>, Error> {
-    let mut pass = |order: &mut dyn Iterator<Item = &Pose2>| -> Result<Vec<Frame>, Error> {
+    let pass = |order: &mut dyn Iterator<Item = &Pose2>| -> Result<Vec<Frame>, Error> {
         let mut lifter = Lifter::new(*camera, *lengths_m, params.clone())?;
         order
             .map(|f| {
@@ -57,12 +60,14 @@ pub fn lift_clip(
             })
             .collect()
     };
-    let mut out = pass(&mut frames.iter())?;
-    if params.both_directions && params.interval == 1 {
-        let backward = pass(&mut frames.iter().rev())?;
-        for (f, b) in out.iter_mut().zip(backward.into_iter().rev()) {
-            *f = combine(f, &b, params.exact_bone_lengths.then_some(lengths_m));
-        }
+    if !(params.both_directions && params.interval == 1) {
+        return pass(&mut frames.iter());
+    }
+    let (out, backward) =
+        rayon::join(|| pass(&mut frames.iter()), || pass(&mut frames.iter().rev()));
+    let mut out = out?;
+    for (f, b) in out.iter_mut().zip(backward?.into_iter().rev()) {
+        *f = combine(f, &b, params.exact_bone_lengths.then_some(lengths_m));
     }
     Ok(out)
 }
@@ -129,6 +134,6 @@ pub fn lift_sequences(
 ) -> Result<Vec<Vec<Frame>>, Error> {
     sequences
         .par_iter()
-        .map(|frames| lift_clip(camera, lengths_m, params, frames, &mut || {}))
+        .map(|frames| lift_clip(camera, lengths_m, params, frames, &|| {}))
         .collect()
 }

@@ -68,7 +68,7 @@ fn the_batch_helper_equals_one_by_one() {
     let params = Params::default();
     let batch = lift_sequences(&camera(), &synthetic::LENGTHS_M, &params, &sequences).unwrap();
     for (seq, out) in sequences.iter().zip(&batch) {
-        let one = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, seq, &mut || {}).unwrap();
+        let one = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, seq, &|| {}).unwrap();
         assert_eq!(&one, out);
     }
 }
@@ -84,10 +84,17 @@ fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
     use skeleton::Joint::*;
     let (_, inputs) = frames(300);
     let params = Params::default();
-    let mut calls = 0;
-    let clip =
-        lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &mut || calls += 1).unwrap();
-    assert_eq!(calls, 2 * inputs.len(), "both passes report progress");
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    let tick = || {
+        calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    };
+    let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &tick).unwrap();
+    assert_eq!(calls.into_inner(), 2 * inputs.len(), "both passes report progress");
+    // On one thread the same, to the bit.
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let alone =
+        one.install(|| lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &|| {}));
+    assert_eq!(alone.unwrap(), clip);
     let forward = one_pass(inputs.iter(), &params);
     let mut backward = one_pass(inputs.iter().rev(), &params);
     backward.reverse();
@@ -136,7 +143,7 @@ fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
         Params { both_directions: false, ..Params::default() },
         Params { interval: 2, ..Params::default() },
     ] {
-        let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &mut || {});
+        let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &|| {});
         assert_eq!(clip.unwrap(), one_pass(inputs.iter(), &params));
     }
 }
