@@ -364,8 +364,7 @@ pub(crate) fn lift(
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))
     };
     // A clip is lifted forward and, with `both_directions`, backward too.
-    let passes =
-        if !input.stills && params.both_directions && params.interval == 1 { 2 } else { 1 };
+    let passes = if !input.stills && params.lifts_backward() { 2 } else { 1 };
     let bar =
         (options.progress && std::io::stderr().is_terminal() && frames.len() >= 2000).then(|| {
             let bar = indicatif::ProgressBar::new((passes * frames.len()) as u64);

@@ -60,7 +60,7 @@ pub fn lift_clip(
             })
             .collect()
     };
-    if !(params.both_directions && params.interval == 1) {
+    if !params.lifts_backward() {
         return pass(&mut frames.iter());
     }
     let (out, backward) =

@@ -292,6 +292,12 @@ impl Params {
         }
     }
 
+    /// Whether [`crate::lift_clip`] lifts a clip backward too:
+    /// [`Params::both_directions`], with every frame solved (`interval` 1).
+    pub fn lifts_backward(&self) -> bool {
+        self.both_directions && self.interval == 1
+    }
+
     /// Checks every range.
     ///
     /// # Errors
