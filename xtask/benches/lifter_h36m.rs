@@ -20,8 +20,11 @@ use skeleton::{HeadPoint, Layout, Pose2, RawKeypoint};
 
 const FRAMES: usize = 2000;
 
-/// (name, lifting camera, 2D frames) for the two inputs; `None` without data.
-fn inputs() -> Option<Vec<(&'static str, camera::Camera, Vec<Pose2>)>> {
+/// One benchmark input: name, lifting camera, 2D frames, frames per second.
+type Input = (&'static str, camera::Camera, Vec<Pose2>, f64);
+
+/// The two inputs; `None` without data.
+fn inputs() -> Option<Vec<Input>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/h36m");
     let data = Dataset::open(&root).ok()?;
     let entry = data.sequences.iter().find(|e| e.subject == "S1" && e.action == "Directions")?;
@@ -58,7 +61,8 @@ fn inputs() -> Option<Vec<(&'static str, camera::Camera, Vec<Pose2>)>> {
             Layout::StackedHourglass16.to_pose2(&raw, HeadPoint::Top).ok()
         })
         .collect::<Option<_>>()?;
-    Some(vec![("gt_distorted", cam.camera, gt), ("sh_detections", pinhole, sh)])
+    let fps = entry.fps;
+    Some(vec![("gt_distorted", cam.camera, gt, fps), ("sh_detections", pinhole, sh, fps)])
 }
 
 fn lifter(c: &mut Criterion) {
@@ -68,7 +72,7 @@ fn lifter(c: &mut Criterion) {
     };
     let mut group = c.benchmark_group("lifter_h36m");
     group.sample_size(10);
-    for (name, camera, frames) in &inputs {
+    for (name, camera, frames, fps) in &inputs {
         let params = Params::default();
         let props = recover_proportions(&[[frames.as_slice()]], &params).unwrap();
         let spine =
@@ -88,7 +92,8 @@ fn lifter(c: &mut Criterion) {
         // the clip, so each frame is lifted twice: on one thread, and with its
         // two passes on two.
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let clip = || black_box(lift_clip(camera, &lengths, &params, frames, &|| {}).unwrap());
+        let clip =
+            || black_box(lift_clip(camera, &lengths, &params, frames, *fps, &|| {}).unwrap());
         group.bench_function(format!("{name}_clip"), |b| b.iter(|| one.install(clip)));
         group.bench_function(format!("{name}_clip_two_threads"), |b| b.iter(clip));
     }

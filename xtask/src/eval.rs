@@ -44,6 +44,9 @@ struct Options {
     gt_lengths: bool,
     gt_init: bool,
     oracle_branches: bool,
+    /// `--oracle-depth`: each frame's Waist held at its true depth, at the
+    /// scale of the recovered bones (a diagnostic of the depth track).
+    oracle_depth: bool,
     oracle_floor: Option<f64>,
     per_clip: bool,
     /// Fixed-lag smoothing instead of whole-clip smoothing, the lag in seconds.
@@ -73,6 +76,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         gt_lengths: false,
         gt_init: false,
         oracle_branches: false,
+        oracle_depth: false,
         oracle_floor: None,
         per_clip: false,
         lag: None,
@@ -142,6 +146,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
             "--oracle-branches" => o.oracle_branches = true,
+            "--oracle-depth" => o.oracle_depth = true,
             "--oracle-floor" => {
                 o.oracle_floor = Some(value()?.parse().map_err(|_| "--oracle-floor DEGREES")?)
             }
@@ -448,9 +453,18 @@ pub(crate) struct Scores {
     pub(crate) iterations: [usize; 2],
     /// Head corrections made (`corrections.head_front`).
     pub(crate) head_flips: usize,
+    /// Eq. 37 over the kept frames with each frame scaled by its own lifted
+    /// Waist depth (`d_gt / z`) instead of the supposed depth: (sum mm, frames).
+    pub(crate) own_depth: (f64, usize),
 }
 
 impl Scores {
+    /// Eq. 37 over the kept frames, each frame scaled by its own lifted Waist
+    /// depth, mm.
+    pub(crate) fn own_depth_average(&self) -> f64 {
+        self.own_depth.0 / self.own_depth.1.max(1) as f64
+    }
+
     pub(crate) fn kept_average(&self) -> f64 {
         let (s, n) =
             self.per_action.values().fold((0.0, 0), |(s, n), a| (s + a.kept_sum, n + a.kept));
@@ -547,11 +561,35 @@ fn lift_view(
     lengths: [f64; 14],
     params: &Params,
     gt_init: bool,
+    oracle_depth: bool,
 ) -> Result<(Vec<pipeline::Frame>, f64), String> {
     let t = std::time::Instant::now();
+    if oracle_depth {
+        // Diagnostic: the true depth of each frame's Waist, at the scale at
+        // which the recovered spine is the true first frame's.
+        let k = lengths[0] / (view.truth[0][1] - view.truth[0][0]).norm();
+        let depths: Vec<f64> = view.truth.iter().map(|t| k * t[0].z).collect();
+        let out = pipeline::lift_clip_at(
+            &view.camera,
+            &lengths,
+            params,
+            view.inputs(params),
+            Some(&depths),
+            &|| {},
+        )
+        .map_err(|e| e.to_string())?;
+        return Ok((out, t.elapsed().as_secs_f64()));
+    }
     if !gt_init {
-        let out = pipeline::lift_clip(&view.camera, &lengths, params, view.inputs(params), &|| {})
-            .map_err(|e| e.to_string())?;
+        let out = pipeline::lift_clip(
+            &view.camera,
+            &lengths,
+            params,
+            view.inputs(params),
+            view.fps,
+            &|| {},
+        )
+        .map_err(|e| e.to_string())?;
         return Ok((out, t.elapsed().as_secs_f64()));
     }
     // Diagnostic: one forward pass from the true first pose at the supposed scale.
@@ -666,7 +704,7 @@ fn evaluate(
             })
             .collect::<Result<_, String>>()?;
         let job = |(v, l): (&View, &[f64; 14])| {
-            let r = lift_view(v, *l, params, o.gt_init);
+            let r = lift_view(v, *l, params, o.gt_init, o.oracle_depth);
             bar.inc(1);
             r
         };
@@ -679,8 +717,12 @@ fn evaluate(
         sc.lengths.extend_from_slice(&lengths);
         for ((view, (out, seconds)), lengths) in s.views.iter().zip(&lifted).zip(&lengths) {
             sc.lift_seconds += seconds;
-            let out = finish_view(&mut sc, view, out, lengths, params, o);
-            score_view(&mut sc, &s.name, view, &out, lengths, params, o.oracle_branches);
+            let mut out = finish_view(&mut sc, view, out, lengths, params, o);
+            let mut lengths = *lengths;
+            if params.tracks_depth() || o.oracle_depth {
+                first_at_supposed_depth(&mut out, &mut lengths, params.supposed_depth_m);
+            }
+            score_view(&mut sc, &s.name, view, &out, &lengths, params, o.oracle_branches);
         }
     }
     Ok(sc)
@@ -727,6 +769,26 @@ fn finish_view(
     match o.oracle_floor {
         Some(pitch_error) => oracle_floor(view, &frames, params, pitch_error),
         None => frames,
+    }
+}
+
+/// Scales a clip about the camera centre, and its bone lengths with it, so
+/// that its first lifted Waist lies at `d_s`. Eq. 37 scales a lifted pose by
+/// `d_gt / d_s`: it supposes the lift's first frame at the supposed depth, as
+/// a lifter that holds the Waist there has it. A clip whose Waist follows the
+/// person's depth (`Params::depth_window_s`) is at the scale of its bone
+/// lengths instead; this puts it in the units Eq. 37 supposes. Every
+/// projection is unchanged.
+fn first_at_supposed_depth(out: &mut [pipeline::Frame], lengths: &mut [f64; 14], d_s: f64) {
+    let Some(z0) = out.iter().find_map(|f| f.pose.map(|p| p.positions_m[0].z)) else { return };
+    let k = d_s / z0;
+    for p in out.iter_mut().filter_map(|f| f.pose.as_mut()) {
+        for q in &mut p.positions_m {
+            *q = Point3::from(q.coords * k);
+        }
+    }
+    for l in lengths {
+        *l *= k;
     }
 }
 
@@ -892,6 +954,8 @@ fn score_view(
         if change < params.depth_threshold_m {
             acc.kept_sum += e;
             acc.kept += 1;
+            sc.own_depth.0 += mpjpe_eq37(&pose.positions_m, t, root.z, t[0].z) * 1000.0;
+            sc.own_depth.1 += 1;
             let by_subject = sc.per_subject.entry(subject.to_string()).or_default();
             by_subject.0 += e;
             by_subject.1 += 1;
@@ -937,7 +1001,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 8] = [
+    let beyond: [(&'static str, TakeFromBase); 9] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
@@ -946,6 +1010,11 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+smooth", |p, b| p.clip_smoothing_s = b.clip_smoothing_s),
         ("+smooth 2D", |p, b| p.keypoint_smoothing_s = b.keypoint_smoothing_s),
         ("+backward", |p, b| p.both_directions = b.both_directions),
+        ("+depth", |p, b| {
+            p.depth_window_s = b.depth_window_s;
+            p.depth_quantile = b.depth_quantile;
+            p.depth_smoothing_s = b.depth_smoothing_s;
+        }),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1031,7 +1100,7 @@ pub(crate) fn run(args: &[String]) -> Result<(), String> {
             loaded.iter().flat_map(|s| &s.views).zip(&main.lengths).collect();
         let t = std::time::Instant::now();
         jobs.par_iter().for_each(|(v, l)| {
-            let _ = lift_view(v, **l, &o.params, o.gt_init);
+            let _ = lift_view(v, **l, &o.params, o.gt_init, o.oracle_depth);
             bar.inc(1);
         });
         t.elapsed().as_secs_f64()
@@ -1099,7 +1168,7 @@ pub(crate) struct Summary<'a> {
 }
 
 /// The keys an evaluation report must have (issue 6), as JSON pointers.
-const REPORT_KEYS: [&str; 15] = [
+const REPORT_KEYS: [&str; 16] = [
     "/input",
     "/subjects",
     "/frames_total",
@@ -1107,6 +1176,7 @@ const REPORT_KEYS: [&str; 15] = [
     "/mpjpe_mm/average",
     "/mpjpe_all_frames_mm/average",
     "/pa_mpjpe_mm/average",
+    "/mpjpe_own_depth_mm",
     "/proportion_error/average",
     "/bone_length_error_mm/average",
     "/orientation_accuracy/average",
@@ -1184,7 +1254,8 @@ mod tests {
                 "+exact",
                 "+smooth",
                 "+smooth 2D",
-                "+backward"
+                "+backward",
+                "+depth"
             ]
         );
         // The paper's steps end at the paper's mode.
@@ -1216,7 +1287,10 @@ mod tests {
     fn per_subject(data: &std::path::Path, extra: &[&str]) -> Vec<(String, f64)> {
         let dir = std::env::temp_dir().join(format!("g2opose-xtask-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let report = dir.join(format!("{}.json", extra.len()));
+        // One report per call: tests run in parallel in one process.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let report = dir.join(format!("{n}.json"));
         let mut a = vec!["--data", data.to_str().unwrap(), "--report", report.to_str().unwrap()];
         a.extend_from_slice(extra);
         run(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
@@ -1226,27 +1300,52 @@ mod tests {
         by_subject.iter().map(|(k, e)| (k.clone(), e.as_f64().unwrap())).collect()
     }
 
-    #[test]
-    fn the_backward_pass_lowers_every_subjects_error_on_real_data() {
+    /// On the real data (`None` when ../shared is absent): each subject's
+    /// MPJPE on ground truth for `action` with the defaults, and with `change`
+    /// (a RON `Params`) instead, paired by subject.
+    fn defaults_against(action: &str, change: &str) -> Option<Vec<(String, f64, f64)>> {
         let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/h36m");
         if !data.join("index.json").exists() {
             eprintln!("skipped: {} is absent", data.display());
-            return;
+            return None;
         }
-        let forward_only =
-            std::env::temp_dir().join(format!("g2opose-forward-{}.ron", std::process::id()));
-        std::fs::write(&forward_only, "(both_directions: false)").unwrap();
-        let common = ["--input", "gt", "--actions", "Directions"];
-        let both = per_subject(&data, &common);
-        let mut forward = common.to_vec();
-        forward.extend(["--params", forward_only.to_str().unwrap()]);
-        let forward = per_subject(&data, &forward);
-        assert_eq!(both.len(), forward.len());
-        assert!(!both.is_empty());
-        // Measured: S1 93.8 -> 82.0, S5 82.7 -> 78.2, S6 101.7 -> 89.3,
-        // S7 71.2 -> 67.9, S8 63.3 -> 61.1 mm (docs/pipeline.md).
-        for ((s, b), (_, f)) in both.iter().zip(&forward) {
-            assert!(b < f, "{s}: both directions {b:.1} mm, forward only {f:.1} mm");
+        static FILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = FILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let ron =
+            std::env::temp_dir().join(format!("g2opose-params-{}-{n}.ron", std::process::id()));
+        std::fs::write(&ron, change).unwrap();
+        let common = ["--input", "gt", "--actions", action];
+        let defaults = per_subject(&data, &common);
+        let mut other = common.to_vec();
+        other.extend(["--params", ron.to_str().unwrap()]);
+        let other = per_subject(&data, &other);
+        assert_eq!(defaults.len(), other.len());
+        assert!(!defaults.is_empty());
+        Some(defaults.into_iter().zip(other).map(|((s, d), (_, o))| (s, d, o)).collect())
+    }
+
+    #[test]
+    fn the_backward_pass_lowers_every_subjects_error_on_real_data() {
+        let Some(pairs) = defaults_against("Directions", "(both_directions: false)") else {
+            return;
+        };
+        // Measured before the depth track: S1 93.8 -> 82.0, S5 82.7 -> 78.2,
+        // S6 101.7 -> 89.3, S7 71.2 -> 67.9, S8 63.3 -> 61.1 mm (docs/pipeline.md).
+        for (s, both, forward) in pairs {
+            assert!(
+                both < forward,
+                "{s}: both directions {both:.1} mm, forward only {forward:.1} mm"
+            );
+        }
+    }
+
+    #[test]
+    fn the_depth_track_lowers_every_subjects_error_on_real_data() {
+        // Eating: the person walks to the table, so the clip's Step 1 and the
+        // kept frames see them at different depths.
+        let Some(pairs) = defaults_against("Eating", "(depth_window_s: 0.0)") else { return };
+        for (s, tracked, held) in pairs {
+            assert!(tracked < held, "{s}: depth track {tracked:.1} mm, held at d_s {held:.1} mm");
         }
     }
 

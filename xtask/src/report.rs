@@ -165,8 +165,9 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         m.per_subject_kept().iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
     let _ = writeln!(
         out,
-        "Per subject (Eq. 37 MPJPE, mm, kept frames): {}; head flips {}; frames with a bone more than 1 % off its length {} (largest {:.1} %).\n",
+        "Per subject (Eq. 37 MPJPE, mm, kept frames): {}; each frame scaled by its own lifted Waist depth instead of the supposed depth: {:.1}; head flips {}; frames with a bone more than 1 % off its length {} (largest {:.1} %).\n",
         subjects.join(", "),
+        m.own_depth_average(),
         m.head_flips,
         m.bone_off.0,
         100.0 * m.bone_off.1
@@ -313,6 +314,7 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "mpjpe_all_frames_mm": { "per_action": per(&crate::eval::ActionSums::all_mm), "average": weighted(&|v| (v.all_sum, v.all)) },
         "pa_mpjpe_mm": { "per_action": per(&crate::eval::ActionSums::pa_mm), "average": weighted(&|v| (v.pa_sum, v.all)) },
         "mpjpe_per_subject_mm": by_subject(&m.per_subject_kept()),
+        "mpjpe_own_depth_mm": m.own_depth_average(),
         "lm_iterations_per_frame": { "legs": m.iterations_per_frame()[0], "upper": m.iterations_per_frame()[1] },
         "depth_error_mm": Value::Object(Joint::ALL[1..].iter().map(|j| {
             let (signed, absolute) = m.depth_errors()[j.index()];

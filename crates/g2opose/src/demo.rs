@@ -48,9 +48,16 @@ pub(crate) fn lift_demo() -> Result<Summary, Error> {
     let truth: Truth = serde_json::from_str(TRUTH)
         .map_err(|e| Error::input(Path::new("fixtures/demo/truth.json"), e.to_string()))?;
     let params = pipeline::Params::default();
-    let d_s = params.supposed_depth_m;
+    let tracks_depth = params.tracks_depth();
+    let mut d_s = params.supposed_depth_m;
     let options = lift::Options { params, height_m: None, progress: false, proportions: None };
     let lifted = lift::lift(&input, &input.frames, &camera, &options, &mut Vec::new())?;
+    // A Waist that follows the person's depth puts the clip at the scale of its
+    // bones: Eq. 37 then takes the first frame's Waist as the supposed depth,
+    // as `cargo xtask eval` does (docs/pipeline.md).
+    if tracks_depth && let Some(first) = lifted.frames.iter().find_map(|f| f.pose()) {
+        d_s = first.positions_m[Joint::Waist.index()].z;
+    }
     let mut total = 0.0;
     let mut scored = 0;
     for (f, t) in lifted.frames.iter().zip(&truth.frames) {

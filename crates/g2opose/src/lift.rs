@@ -407,7 +407,7 @@ pub(crate) fn lift(
                 bar.set_position(n);
             }
         };
-        out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, &tick)
+        out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, fps, &tick)
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
     }
     let seconds = start.elapsed().as_secs_f64();

@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 84.5 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 77.1 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 84.5).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 77.1).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -835,16 +835,31 @@ fn mode_paper_switches_off_the_rules_beyond_the_paper() {
         assert!(o.status.success(), "{}", stderr(&o));
         let v = read_json(&out);
         check_lifted(&v, 60);
-        one(&v)["frames"]
-            .as_array()
-            .unwrap()
+        let frames = one(&v)["frames"].as_array().unwrap().clone();
+        let rules = frames
             .iter()
             .flat_map(|f| f["diagnostics"]["corrections"].as_array().cloned().unwrap_or_default())
             .filter(|c| ["head", "left_ankle", "right_ankle"].contains(&c.as_str().unwrap()))
-            .count()
+            .count();
+        let backward = frames
+            .iter()
+            .filter(|f| f["diagnostics"]["backward"].as_array().unwrap().contains(&json!(true)))
+            .count();
+        // How far the Waist strays from the supposed 5 m (the depth track;
+        // measured 0.5 mm with --mode paper, 17 mm with the default).
+        let waist_off = frames
+            .iter()
+            .map(|f| (f["joints_m"][0][2].as_f64().unwrap() - 5.0).abs())
+            .fold(0.0, f64::max);
+        (rules, backward, waist_off)
     };
-    assert_eq!(rules("paper"), 0);
-    assert!(rules("default") > 0);
+    let (rules_paper, backward_paper, off_paper) = rules("paper");
+    assert_eq!((rules_paper, backward_paper), (0, 0));
+    let (rules_default, backward_default, off_default) = rules("default");
+    // The Head and ankle rules need a pose that breaks them; the backward
+    // pass and the depth track run on every clip.
+    assert!(rules_default + backward_default > 0);
+    assert!(off_paper < 0.005 && off_default > 0.005, "{off_paper} {off_default}");
     // --mode and --params together are a usage error.
     let o =
         run(&["lift", "--input", input.to_str().unwrap(), "--mode", "paper", "--params", "x.ron"]);

@@ -24,8 +24,12 @@ pub const HIP_TOLERANCE_M: f64 = 0.03;
 pub const AGREE_M: f64 = 0.01;
 
 /// Lifts one whole clip (a person seen by `camera`, with bone lengths
-/// `lengths_m`) frame by frame in order, and with [`Params::both_directions`]
-/// (and `interval` 1) a second time from the last frame to the first.
+/// `lengths_m`, at `fps` frames per second) frame by frame in order, and with
+/// [`Params::both_directions`] (and `interval` 1) a second time from the last
+/// frame to the first. With [`Params::depth_window_s`] each frame's Waist is
+/// held at its depth from [`crate::scene::depth_track`] (at the scale of
+/// `lengths_m`; at the supposed depth if the clip gives none), else at the
+/// supposed depth.
 ///
 /// Each frame then takes its legs (the Waist, hips, knees and ankles) from the
 /// pass whose leg solve ended at the lower cost, and its upper body from the
@@ -49,22 +53,58 @@ pub fn lift_clip(
     lengths_m: &[f64; NUM_BONES],
     params: &Params,
     frames: &[Pose2],
+    fps: f64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Frame>, Error> {
-    let pass = |order: &mut dyn Iterator<Item = &Pose2>| -> Result<Vec<Frame>, Error> {
+    let depths = if params.tracks_depth() {
+        crate::scene::depth_track(frames, camera, lengths_m, params, fps)
+    } else {
+        None
+    };
+    lift_clip_at(camera, lengths_m, params, frames, depths.as_deref(), progress)
+}
+
+/// [`lift_clip`] with the Waist of each frame held at `depths_m[i]`
+/// ([`Lifter::set_depth`]; one per frame) instead of a depth track or the
+/// supposed depth (`None`), e.g. a known depth.
+///
+/// # Errors
+///
+/// A lifter's error, or [`Error::BadParameter`] if `depths_m` does not have
+/// one finite positive depth per frame.
+pub fn lift_clip_at(
+    camera: &Camera,
+    lengths_m: &[f64; NUM_BONES],
+    params: &Params,
+    frames: &[Pose2],
+    depths_m: Option<&[f64]>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Frame>, Error> {
+    if let Some(d) = depths_m
+        && (d.len() != frames.len() || d.iter().any(|z| !(z.is_finite() && *z > 0.0)))
+    {
+        return Err(Error::BadParameter {
+            name: "depths_m",
+            message: "one finite positive depth per frame".into(),
+        });
+    }
+    let pass = |order: &mut dyn Iterator<Item = usize>| -> Result<Vec<Frame>, Error> {
         let mut lifter = Lifter::new(*camera, *lengths_m, params.clone())?;
         order
-            .map(|f| {
+            .map(|i| {
                 progress();
-                lifter.lift(f)
+                if let Some(d) = depths_m {
+                    lifter.set_depth(d[i]);
+                }
+                lifter.lift(&frames[i])
             })
             .collect()
     };
     if !params.lifts_backward() {
-        return pass(&mut frames.iter());
+        return pass(&mut (0..frames.len()));
     }
     let (out, backward) =
-        rayon::join(|| pass(&mut frames.iter()), || pass(&mut frames.iter().rev()));
+        rayon::join(|| pass(&mut (0..frames.len())), || pass(&mut (0..frames.len()).rev()));
     let mut out = out?;
     for (f, b) in out.iter_mut().zip(backward?.into_iter().rev()) {
         *f = combine(f, &b, params.exact_bone_lengths.then_some(lengths_m));
@@ -120,7 +160,7 @@ fn hips_apart(a: &Pose3, b: &Pose3) -> f64 {
 }
 
 /// Lifts independent clips (each a person seen by `camera`, with bone lengths
-/// `lengths_m`) in parallel across the cores, each with [`lift_clip`]; the output
+/// `lengths_m`, at `fps`) in parallel across the cores, each with [`lift_clip`]; the output
 /// is in input order and the same as lifting them one by one.
 ///
 /// # Errors
@@ -131,9 +171,10 @@ pub fn lift_sequences(
     lengths_m: &[f64; NUM_BONES],
     params: &Params,
     sequences: &[Vec<Pose2>],
+    fps: f64,
 ) -> Result<Vec<Vec<Frame>>, Error> {
     sequences
         .par_iter()
-        .map(|frames| lift_clip(camera, lengths_m, params, frames, &|| {}))
+        .map(|frames| lift_clip(camera, lengths_m, params, frames, fps, &|| {}))
         .collect()
 }

@@ -25,7 +25,7 @@
 //! ```
 #![warn(clippy::print_stdout, clippy::print_stderr, clippy::unwrap_used)]
 
-pub use crate::batch::{AGREE_M, HIP_TOLERANCE_M, lift_clip, lift_sequences};
+pub use crate::batch::{AGREE_M, HIP_TOLERANCE_M, lift_clip, lift_clip_at, lift_sequences};
 pub use crate::error::Error;
 pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, StageReport};
 pub use crate::observe::observe;

@@ -239,6 +239,9 @@ pub struct Lifter {
     before: Option<Pose3>,
     frames: usize,
     first_depth: Option<f64>,
+    /// The depth the Waist is held at and initialized to (`supposed_depth_m`
+    /// unless [`Lifter::set_depth`] moved it).
+    depth_m: f64,
     last: Option<Frame>,
     /// The previous frame's 2D, after swap correction (swap and jump checks).
     previous_input: Option<Pose2>,
@@ -274,6 +277,7 @@ impl Lifter {
             rel_cost_tol: params.solver_rel_tol,
             ..graphopt::Params::default()
         };
+        let depth_m = params.supposed_depth_m;
         Ok(Self {
             camera,
             params,
@@ -284,6 +288,7 @@ impl Lifter {
             before: None,
             frames: 0,
             first_depth: None,
+            depth_m,
             last: None,
             previous_input: None,
             before_input: None,
@@ -297,6 +302,16 @@ impl Lifter {
     pub fn seed(&mut self, pose: Option<Pose3>) {
         self.previous = pose;
         self.before = None;
+    }
+
+    /// Holds the Waist of the next frames at `depth_m` (and initializes it
+    /// there) instead of the supposed depth: a clip whose person moves towards
+    /// or away from the camera, at the scale of the bone lengths. A depth that
+    /// is not a positive number is ignored.
+    pub fn set_depth(&mut self, depth_m: f64) {
+        if depth_m.is_finite() && depth_m > 0.0 {
+            self.depth_m = depth_m;
+        }
     }
 
     /// The parameters.
@@ -613,14 +628,7 @@ impl Lifter {
             corrections.moved[1] = moved(&corrections.right_leg, &pose);
         }
         // Step 5: solve the legs.
-        let legs = Self::solve(
-            &mut self.legs,
-            &mut pose,
-            frame,
-            r,
-            &self.solver,
-            self.params.supposed_depth_m,
-        )?;
+        let legs = Self::solve(&mut self.legs, &mut pose, frame, r, &self.solver, self.depth_m)?;
         // Step 6: neck and arms.
         let c = &self.params.corrections;
         if c.neck {
@@ -635,14 +643,7 @@ impl Lifter {
             corrections.moved[4] = moved(&corrections.right_arm, &pose);
         }
         // Step 7: solve the upper body with the hips fixed.
-        let upper = Self::solve(
-            &mut self.upper,
-            &mut pose,
-            frame,
-            r,
-            &self.solver,
-            self.params.supposed_depth_m,
-        )?;
+        let upper = Self::solve(&mut self.upper, &mut pose, frame, r, &self.solver, self.depth_m)?;
         if pose.positions_m.iter().any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
         {
             return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
@@ -726,7 +727,7 @@ impl Lifter {
     /// corrections then revisit the limbs. Without
     /// it, the paper's planar back-projection at the supposed depth.
     fn initial_pose(&self, frame: &Pose2, r: f64) -> Pose3 {
-        let d = self.params.supposed_depth_m;
+        let d = self.depth_m;
         let ray = |j: Joint| frame.get(j).and_then(|k| self.camera.back_project(&k.pixel()).ok());
         let mut p = [Point3::new(0.0, 0.0, d); NUM_JOINTS];
         let waist_ray = ray(Joint::Waist).or_else(|| Ray::through(&Point3::new(0.0, 0.0, 1.0)));

@@ -97,6 +97,32 @@ pub struct Params {
     /// 97.9 → 93.0 mm; docs/pipeline.md), for twice the lifting time. Off with
     /// `interval` above 1. Default: on.
     pub both_directions: bool,
+    /// For whole clips ([`crate::lift_clip`]; not the streaming `Lifter`): hold
+    /// each frame's Waist at the depth where the person is, instead of at
+    /// `supposed_depth_m` (not in the paper, which assumes the person stays at
+    /// one depth and stops where they leave it). A person who comes 20 %
+    /// nearer looks 20 % larger; held at one depth, the lifter tilts every bone
+    /// into depth to shorten it. The depth is the `depth_quantile` of
+    /// [`crate::scene::farthest_depth`], the farthest the bones reach every
+    /// ray, over this many seconds either side of the frame
+    /// ([`crate::scene::depth_track`]), at the scale of the bone lengths. 0 is
+    /// off. Chosen with `depth_quantile` leaving subjects out on Human3.6M
+    /// (docs/pipeline.md): ground truth 93.0 → 85.8 mm. Default: 1.
+    pub depth_window_s: f64,
+    /// The quantile of the farthest depths in the window of `depth_window_s`.
+    /// The person is never farther than a frame's farthest depth and is there
+    /// where some bone lies square to its ray; yet a depth too near makes every
+    /// bone tilt into depth, which nothing in the solve undoes, while one too
+    /// far leaves bones short of their rays, which the reprojection pulls back
+    /// in. Measured, the larger quantiles were better on every input, and 1,
+    /// the window's largest, leaving subjects out. Default: 1.
+    pub depth_quantile: f64,
+    /// The standard deviation, seconds, of the Gaussian window that averages
+    /// the depth track (see `depth_window_s`) after the quantile: the window's
+    /// largest steps wherever the pose lets another bone lie square to its ray,
+    /// and each step tilts the bones. 0 is none. Chosen leaving subjects out
+    /// (docs/pipeline.md). Default: 1.
+    pub depth_smoothing_s: f64,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -209,6 +235,9 @@ impl Default for Params {
             keypoint_smoothing_s: 0.1,
             keypoint_jitter_px: 3.0,
             both_directions: true,
+            depth_window_s: 1.0,
+            depth_quantile: 1.0,
+            depth_smoothing_s: 1.0,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -277,17 +306,19 @@ impl Params {
         p.clip_smoothing_s = 0.0;
         p.keypoint_smoothing_s = 0.0;
         p.both_directions = false;
+        p.depth_window_s = 0.0;
         p
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// three whole-clip ones (the two smoothings and the backward pass), which
-    /// need the frames after the one they shape.
+    /// four whole-clip ones (the two smoothings, the backward pass and the
+    /// depth track), which need the frames after the one they shape.
     pub fn streaming() -> Self {
         Self {
             clip_smoothing_s: 0.0,
             keypoint_smoothing_s: 0.0,
             both_directions: false,
+            depth_window_s: 0.0,
             ..Self::default()
         }
     }
@@ -296,6 +327,12 @@ impl Params {
     /// [`Params::both_directions`], with every frame solved (`interval` 1).
     pub fn lifts_backward(&self) -> bool {
         self.both_directions && self.interval == 1
+    }
+
+    /// Whether [`crate::lift_clip`] holds each frame's Waist at its own depth
+    /// ([`Params::depth_window_s`] above 0).
+    pub fn tracks_depth(&self) -> bool {
+        self.depth_window_s > 0.0
     }
 
     /// Checks every range.
@@ -337,6 +374,15 @@ impl Params {
             && (0.0..=10.0).contains(&self.keypoint_smoothing_s))
         {
             return bad("keypoint_smoothing_s", "must be between 0 and 10 seconds");
+        }
+        if !(self.depth_window_s.is_finite() && (0.0..=60.0).contains(&self.depth_window_s)) {
+            return bad("depth_window_s", "must be between 0 and 60 seconds");
+        }
+        if !(0.0..=1.0).contains(&self.depth_quantile) {
+            return bad("depth_quantile", "must be between 0 and 1");
+        }
+        if !(self.depth_smoothing_s.is_finite() && (0.0..=60.0).contains(&self.depth_smoothing_s)) {
+            return bad("depth_smoothing_s", "must be between 0 and 60 seconds");
         }
         if !(self.keypoint_jitter_px.is_finite() && self.keypoint_jitter_px >= 0.0) {
             return bad("keypoint_jitter_px", "must be a non-negative number of pixels");

@@ -10,7 +10,10 @@
 //! measure what a floor could give (docs/pipeline.md: under 2 mm on top of the
 //! ankle rule, so no floor estimator is built yet). Every candidate keeps each
 //! joint on its camera ray and each bone's length, so the 2D projection is
-//! unchanged.
+//! unchanged. [`farthest_depth`] is the farthest a skeleton reaches every
+//! ray, and [`depth_track`] the Waist's depth over a whole clip from it, which
+//! [`crate::lift_clip`] holds each frame at: a person who walks towards the
+//! camera comes nearer instead of tilting every bone (docs/pipeline.md).
 
 use camera::{Intersections, Ray, dual_point};
 use constraints::{LegRules, Side, is_leg_reversed, leg_joints};
@@ -465,4 +468,152 @@ impl FixedLag {
         }
         out
     }
+}
+
+/// The farthest depth of the Waist at which a skeleton with bones `lengths`
+/// still reaches every detected joint's camera ray (each joint on the nearer
+/// of its two solutions about its parent, which leaves its children the most
+/// room), found by bisection between `lo` and `hi`: farther, some bone is too
+/// short for the gap between its parent and its ray. A person is never
+/// farther than this, and is there when some bone lies square to its ray. The
+/// Neck–Head bone does not bind: where the Head keypoint sits (a face point, a
+/// head top, an ear) differs between detectors more than the other joints do.
+/// `None` without a Waist ray, or if even `lo` is too far.
+pub fn farthest_depth(
+    frame: &skeleton::Pose2,
+    camera: &camera::Camera,
+    lengths: &[f64; skeleton::NUM_BONES],
+    lo: f64,
+    hi: f64,
+) -> Option<f64> {
+    farthest_depth_binding(frame, camera, lengths, &|j| j != Joint::Head, lo, hi)
+}
+
+/// [`farthest_depth`] with only the bones to the joints for which `binds` holds
+/// binding; another bone that cannot reach its ray puts its joint at the ray's
+/// point closest to its parent.
+pub fn farthest_depth_binding(
+    frame: &skeleton::Pose2,
+    camera: &camera::Camera,
+    lengths: &[f64; skeleton::NUM_BONES],
+    binds: &dyn Fn(Joint) -> bool,
+    lo: f64,
+    hi: f64,
+) -> Option<f64> {
+    let rays: [Option<Unit<Vector3<f64>>>; skeleton::NUM_JOINTS] = std::array::from_fn(|j| {
+        frame
+            .get(Joint::ALL[j])
+            .and_then(|k| camera.back_project(&k.pixel()).ok())
+            .map(|r| r.direction)
+    });
+    let waist = rays[0]?;
+    let feasible = |z: f64| {
+        let mut at: [Option<Vector3<f64>>; skeleton::NUM_JOINTS] = [None; skeleton::NUM_JOINTS];
+        at[0] = Some(waist.into_inner() * (z / waist.z.max(1e-9)));
+        for j in &Joint::ALL[1..] {
+            let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
+            let (Some(base), Some(u)) = (at[parent.index()], rays[j.index()]) else { continue };
+            let along = base.dot(&u);
+            let gap2 = (base.norm_squared() - along * along).max(0.0);
+            let l = lengths[bone.index()];
+            if gap2 > l * l {
+                if binds(*j) {
+                    return false;
+                }
+                at[j.index()] = Some(u.into_inner() * along);
+                continue;
+            }
+            at[j.index()] = Some(u.into_inner() * (along - (l * l - gap2).sqrt()).max(0.0));
+        }
+        true
+    };
+    if !(lo > 0.0 && lo < hi && feasible(lo)) {
+        return None;
+    }
+    if feasible(hi) {
+        return Some(hi);
+    }
+    let (mut near, mut far) = (lo, hi);
+    while far - near > 1e-6 * hi {
+        let mid = 0.5 * (near + far);
+        if feasible(mid) {
+            near = mid;
+        } else {
+            far = mid;
+        }
+    }
+    Some(near)
+}
+
+/// Per frame of a whole clip, the depth at which [`crate::Lifter`] holds the
+/// Waist ([`crate::Lifter::set_depth`]): the `params.depth_quantile` of
+/// [`farthest_depth`] over the frames within `params.depth_window_s` seconds
+/// either side (at `fps`), at the scale of `lengths`, then averaged over a
+/// Gaussian window of `params.depth_smoothing_s` (within two standard
+/// deviations; 0 is none). A person who walks
+/// towards the camera grows in the image; held at one supposed depth the
+/// lifter would tilt every bone into depth to shorten it (docs/pipeline.md).
+/// A frame whose window has no depth takes the nearest frame's; `None` if no
+/// frame has one (no Waist anywhere, or bones far too short for the 2D).
+pub fn depth_track(
+    frames: &[skeleton::Pose2],
+    camera: &camera::Camera,
+    lengths: &[f64; skeleton::NUM_BONES],
+    params: &crate::Params,
+    fps: f64,
+) -> Option<Vec<f64>> {
+    let d = params.supposed_depth_m;
+    // A frame that misses a joint leaves its bone unbound and its farthest
+    // depth too far: only frames that show every joint but the Head count,
+    // unless no frame does.
+    let full =
+        |f: &skeleton::Pose2| Joint::ALL.iter().all(|&j| j == Joint::Head || f.get(j).is_some());
+    let any_full = frames.iter().any(full);
+    let far: Vec<Option<f64>> = frames
+        .iter()
+        .map(|f| {
+            if any_full && !full(f) {
+                return None;
+            }
+            farthest_depth(f, camera, lengths, 0.05 * d, 20.0 * d)
+        })
+        .collect();
+    let half = (params.depth_window_s * fps).round().max(0.0) as usize;
+    let mut out: Vec<Option<f64>> = vec![None; frames.len()];
+    let mut window = Vec::with_capacity(2 * half + 1);
+    for (i, o) in out.iter_mut().enumerate() {
+        window.clear();
+        let range = i.saturating_sub(half)..(i + half + 1).min(frames.len());
+        window.extend(far[range].iter().flatten().copied());
+        if window.is_empty() {
+            continue;
+        }
+        window.sort_by(f64::total_cmp);
+        *o = Some(window[((window.len() - 1) as f64 * params.depth_quantile).round() as usize]);
+    }
+    let first = out.iter().flatten().next().copied()?;
+    let mut last = first;
+    let track: Vec<f64> = out
+        .into_iter()
+        .map(|o| {
+            if let Some(z) = o {
+                last = z;
+            }
+            last
+        })
+        .collect();
+    let Some(weights) = gaussian(fps, params.depth_smoothing_s) else { return Some(track) };
+    let reach = weights.len() - 1;
+    Some(
+        (0..track.len())
+            .map(|i| {
+                let range = i.saturating_sub(reach)..(i + reach + 1).min(track.len());
+                let (sum, total) = range.fold((0.0, 0.0), |(s, t), k| {
+                    let w = weights[k.abs_diff(i)];
+                    (s + w * track[k], t + w)
+                });
+                sum / total
+            })
+            .collect(),
+    )
 }

@@ -1,8 +1,8 @@
 //! The lifter on a synthetic motion, and its contracts.
 
 use pipeline::{
-    Frame, Lifter, Params, bone_lengths, lift_clip, lift_sequences, recover_proportions,
-    spine_length_at_depth, synthetic,
+    Frame, Lifter, Params, bone_lengths, lift_clip, lift_clip_at, lift_sequences,
+    recover_proportions, spine_length_at_depth, synthetic,
 };
 use skeleton::{Joint, Pose2};
 
@@ -66,9 +66,12 @@ fn the_batch_helper_equals_one_by_one() {
     let (_, inputs) = frames(120);
     let sequences = vec![inputs[..60].to_vec(), inputs[60..].to_vec(), inputs[30..90].to_vec()];
     let params = Params::default();
-    let batch = lift_sequences(&camera(), &synthetic::LENGTHS_M, &params, &sequences).unwrap();
+    let batch =
+        lift_sequences(&camera(), &synthetic::LENGTHS_M, &params, &sequences, synthetic::FPS)
+            .unwrap();
     for (seq, out) in sequences.iter().zip(&batch) {
-        let one = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, seq, &|| {}).unwrap();
+        let one = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, seq, synthetic::FPS, &|| {})
+            .unwrap();
         assert_eq!(&one, out);
     }
 }
@@ -83,17 +86,20 @@ fn one_pass<'a>(inputs: impl Iterator<Item = &'a Pose2>, params: &Params) -> Vec
 fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
     use skeleton::Joint::*;
     let (_, inputs) = frames(300);
-    let params = Params::default();
+    // The passes alone, against the plain lifter at the supposed depth.
+    let params = Params { depth_window_s: 0.0, ..Params::default() };
     let calls = std::sync::atomic::AtomicUsize::new(0);
     let tick = || {
         calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     };
-    let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &tick).unwrap();
+    let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, synthetic::FPS, &tick)
+        .unwrap();
     assert_eq!(calls.into_inner(), 2 * inputs.len(), "both passes report progress");
     // On one thread the same, to the bit.
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let alone =
-        one.install(|| lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &|| {}));
+    let alone = one.install(|| {
+        lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, synthetic::FPS, &|| {})
+    });
     assert_eq!(alone.unwrap(), clip);
     let forward = one_pass(inputs.iter(), &params);
     let mut backward = one_pass(inputs.iter().rev(), &params);
@@ -140,10 +146,11 @@ fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
     assert!(mixed > 0, "no frame mixes the passes");
     // Without the option, or with interval sampling, the clip is the forward pass.
     for params in [
-        Params { both_directions: false, ..Params::default() },
-        Params { interval: 2, ..Params::default() },
+        Params { both_directions: false, ..params.clone() },
+        Params { interval: 2, ..params.clone() },
     ] {
-        let clip = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, &|| {});
+        let clip =
+            lift_clip(&camera(), &synthetic::LENGTHS_M, &params, &inputs, synthetic::FPS, &|| {});
         assert_eq!(clip.unwrap(), one_pass(inputs.iter(), &params));
     }
 }
@@ -248,4 +255,68 @@ fn proportions_are_recovered_from_the_2d_alone() {
     // Measured 0.010 (the paper reports 0.012 with ground-truth 2D, Table 3).
     assert!(err < 0.02, "mean proportion error {err:.3}");
     assert!(recover_proportions(&[vec![vec![Pose2::default()]]], &Params::default()).is_err());
+}
+
+#[test]
+fn a_whole_clip_follows_a_person_who_walks_towards_the_camera() {
+    // The walk carried from 6.5 m to 4 m away over 10 s, lifted with its
+    // true (metric) bone lengths: the Waist should follow the person.
+    let n = 500;
+    let truth: Vec<skeleton::Pose3> = synthetic::motion(n, 5.0)
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let dz = 1.5 - 2.5 * k as f64 / (n - 1) as f64;
+            skeleton::Pose3 {
+                positions_m: p.positions_m.map(|q| q + nalgebra::Vector3::new(0.0, 0.0, dz)),
+            }
+        })
+        .collect();
+    let inputs: Vec<Pose2> = truth.iter().map(|t| project(&camera(), t)).collect();
+    let lengths = truth[0].bone_lengths_m();
+    let relative_mm = |clip: &[Frame]| {
+        let mut sum = 0.0;
+        for (f, t) in clip.iter().zip(&truth) {
+            let p = f.pose.unwrap();
+            let (e0, t0) = (p.get(Joint::Waist), t.get(Joint::Waist));
+            sum += Joint::ALL[1..]
+                .iter()
+                .map(|&j| ((p.get(j) - e0) - (t.get(j) - t0)).norm())
+                .sum::<f64>()
+                / 14.0;
+        }
+        1000.0 * sum / clip.len() as f64
+    };
+    let params = Params::default();
+    let tracked = lift_clip(&camera(), &lengths, &params, &inputs, synthetic::FPS, &|| {}).unwrap();
+    let fixed = Params { depth_window_s: 0.0, ..Params::default() };
+    let held = lift_clip(&camera(), &lengths, &fixed, &inputs, synthetic::FPS, &|| {}).unwrap();
+    let depth_error = tracked
+        .iter()
+        .zip(&truth)
+        .map(|(f, t)| (f.pose.unwrap().get(Joint::Waist).z / t.get(Joint::Waist).z - 1.0).abs())
+        .fold(0.0, f64::max);
+    let (a, b) = (relative_mm(&tracked), relative_mm(&held));
+    eprintln!("approach: tracked {a:.1} mm, held at 5 m {b:.1} mm, worst depth {depth_error:.3}");
+    // Measured: 54.7 mm against 141.6, the Waist within 10.3 % of the person's
+    // depth (the window's farthest runs ahead of a person who approaches, and
+    // the track's smoothing lags at the clip's ends).
+    assert!(depth_error < 0.15, "the Waist strays {:.1} % from the person", depth_error * 100.0);
+    assert!(a < 0.6 * b, "tracked {a:.1} mm against {b:.1} held at the supposed depth");
+}
+
+#[test]
+fn given_depths_must_be_one_positive_depth_per_frame_and_the_supposed_one_changes_nothing() {
+    let (_, inputs) = frames(60);
+    let params = Params { depth_window_s: 0.0, ..Params::default() };
+    let lengths = synthetic::LENGTHS_M;
+    let at = |d: &[f64]| lift_clip_at(&camera(), &lengths, &params, &inputs, Some(d), &|| {});
+    assert!(at(&[5.0; 59]).is_err());
+    let mut bad = vec![5.0; 60];
+    bad[7] = f64::NAN;
+    assert!(at(&bad).is_err());
+    bad[7] = -1.0;
+    assert!(at(&bad).is_err());
+    let held = lift_clip(&camera(), &lengths, &params, &inputs, synthetic::FPS, &|| {}).unwrap();
+    assert_eq!(at(&[params.supposed_depth_m; 60]).unwrap(), held);
 }

@@ -1,10 +1,12 @@
 //! The scene rules: the ankle's deeper solution, the leg choice against a
-//! floor, and the anthropometric bounds of Step 1.
+//! floor, the anthropometric bounds of Step 1, and the person's depth.
 
 use camera::dual_point;
 use constraints::Side;
-use nalgebra::{Unit, Vector3};
-use pipeline::scene::{Floor, LegChoice, choose_legs, deeper_leaf, leg_candidates};
+use nalgebra::{Point3, Unit, Vector3};
+use pipeline::scene::{
+    Floor, LegChoice, choose_legs, deeper_leaf, depth_track, farthest_depth, leg_candidates,
+};
 use pipeline::{Params, recover_proportions, synthetic};
 use proptest::prelude::*;
 use skeleton::{Joint, Pose3};
@@ -356,4 +358,100 @@ fn keypoint_smoothing_takes_out_jitter_only_from_a_jittery_clip_and_never_across
         let moved = (f.joints[neck].unwrap().pixel() - k.pixel()).norm();
         assert!(moved < 1.5, "the Neck is {moved} px from where it stood");
     }
+}
+
+proptest! {
+    #[test]
+    fn a_person_is_never_farther_than_the_farthest_depth_which_scales_with_the_bones(
+        k in 0usize..1000,
+        depth in 3.0f64..8.0,
+        s in 0.5f64..2.0,
+    ) {
+        let truth = synthetic::frame(k, depth);
+        let frame = project(&camera(), &truth);
+        let lengths = truth.bone_lengths_m();
+        let far = farthest_depth(&frame, &camera(), &lengths, 0.5, 50.0).unwrap();
+        prop_assert!(far >= truth.get(Joint::Waist).z - 1e-4, "{far} nearer than the truth");
+        // Bones s times as long reach the same rays s times as far away.
+        let scaled = lengths.map(|l| l * s);
+        let far_s = farthest_depth(&frame, &camera(), &scaled, 0.5 * s, 50.0 * s).unwrap();
+        prop_assert!((far_s - s * far).abs() < 1e-4 * s * far, "{far_s} against {}", s * far);
+    }
+}
+
+#[test]
+fn the_farthest_depth_is_where_a_bone_lies_square_to_its_ray() {
+    // Only the Waist and the Neck seen, the spine square to the Neck's ray:
+    // N . (N - W) = 0 for W = (0, 0, 5) and N = (0, -0.5, z).
+    let waist = Point3::new(0.0, 0.0, 5.0);
+    let z = 0.5 * (5.0 + (25.0f64 - 4.0 * 0.25).sqrt());
+    let neck = Point3::new(0.0, -0.5, z);
+    assert!(neck.coords.dot(&(neck - waist)).abs() < 1e-12);
+    let mut positions = synthetic::frame(0, 5.0).positions_m;
+    positions[Joint::Waist.index()] = waist;
+    positions[Joint::Neck.index()] = neck;
+    let mut frame = project(&camera(), &Pose3 { positions_m: positions });
+    for j in &Joint::ALL[2..] {
+        frame.joints[j.index()] = None;
+    }
+    let mut lengths = [0.3; skeleton::NUM_BONES];
+    lengths[0] = (neck - waist).norm();
+    let far = farthest_depth(&frame, &camera(), &lengths, 1.0, 20.0).unwrap();
+    assert!((far - 5.0).abs() < 1e-4, "{far}");
+    // Without a Waist there is no depth; with bones too short even at `lo`, none.
+    let mut no_waist = frame;
+    no_waist.joints[0] = None;
+    assert_eq!(farthest_depth(&no_waist, &camera(), &lengths, 1.0, 20.0), None);
+    assert_eq!(farthest_depth(&frame, &camera(), &lengths.map(|l| l * 0.01), 1.0, 20.0), None);
+}
+
+#[test]
+fn the_depth_track_follows_the_person_and_ignores_frames_that_miss_a_limb() {
+    // The walk carried from 6 m to 4 m away, with its true bone lengths.
+    let n = 200;
+    let truth: Vec<Pose3> = synthetic::motion(n, 5.0)
+        .iter()
+        .enumerate()
+        .map(|(k, p)| Pose3 {
+            positions_m: p
+                .positions_m
+                .map(|q| q + Vector3::new(0.0, 0.0, 1.0 - 2.0 * k as f64 / n as f64)),
+        })
+        .collect();
+    let mut frames: Vec<skeleton::Pose2> = truth.iter().map(|t| project(&camera(), t)).collect();
+    let lengths = truth[0].bone_lengths_m();
+    let params = Params::default();
+    let track = depth_track(&frames, &camera(), &lengths, &params, synthetic::FPS).unwrap();
+    // Within the person's depths over the window and the smoothing's reach.
+    let half = ((params.depth_window_s + 2.0 * params.depth_smoothing_s) * synthetic::FPS) as usize;
+    for (i, z) in track.iter().enumerate() {
+        let near = &truth[i.saturating_sub(half)..(i + half + 1).min(n)];
+        let depths = near.iter().map(|t| t.get(Joint::Waist).z);
+        let (lo, hi) = depths.fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
+        assert!(
+            *z > lo - 0.05 && *z < hi * 1.05,
+            "frame {i}: {z:.2} m, the person {lo:.2}-{hi:.2}"
+        );
+    }
+    // A frame without its arms reaches at least as far: it counts as no frame.
+    let whole = farthest_depth(&frames[100], &camera(), &lengths, 1.0, 50.0).unwrap();
+    let mut unseen = frames.clone();
+    unseen[100] = skeleton::Pose2::default();
+    let without = depth_track(&unseen, &camera(), &lengths, &params, synthetic::FPS).unwrap();
+    for j in [Joint::LeftElbow, Joint::LeftWrist, Joint::RightElbow, Joint::RightWrist] {
+        frames[100].joints[j.index()] = None;
+    }
+    let armless = depth_track(&frames, &camera(), &lengths, &params, synthetic::FPS).unwrap();
+    assert_eq!(armless, without);
+    assert!(farthest_depth(&frames[100], &camera(), &lengths, 1.0, 50.0).unwrap() >= whole);
+    // A clip that never shows a whole body still has a track; one without
+    // any Waist has none.
+    for f in &mut frames {
+        f.joints[Joint::LeftWrist.index()] = None;
+    }
+    assert!(depth_track(&frames, &camera(), &lengths, &params, synthetic::FPS).is_some());
+    for f in &mut frames {
+        f.joints[Joint::Waist.index()] = None;
+    }
+    assert_eq!(depth_track(&frames, &camera(), &lengths, &params, synthetic::FPS), None);
 }
