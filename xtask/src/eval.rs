@@ -564,33 +564,18 @@ fn lift_view(
     oracle_depth: bool,
 ) -> Result<(Vec<pipeline::Frame>, f64), String> {
     let t = std::time::Instant::now();
-    if oracle_depth {
-        // Diagnostic: the true depth of each frame's Waist, at the scale at
-        // which the recovered spine is the true first frame's.
-        let k = lengths[0] / (view.truth[0][1] - view.truth[0][0]).norm();
-        let depths: Vec<f64> = view.truth.iter().map(|t| k * t[0].z).collect();
-        let out = pipeline::lift_clip_at(
-            &view.camera,
-            &lengths,
-            params,
-            view.inputs(params),
-            Some(&depths),
-            &|| {},
-        )
-        .map_err(|e| e.to_string())?;
-        return Ok((out, t.elapsed().as_secs_f64()));
-    }
-    if !gt_init {
-        let out = pipeline::lift_clip(
-            &view.camera,
-            &lengths,
-            params,
-            view.inputs(params),
-            view.fps,
-            &|| {},
-        )
-        .map_err(|e| e.to_string())?;
-        return Ok((out, t.elapsed().as_secs_f64()));
+    if oracle_depth || !gt_init {
+        let inputs = view.inputs(params);
+        let out = if oracle_depth {
+            // Diagnostic: the true depth of each frame's Waist, at the scale at
+            // which the recovered spine is the true first frame's.
+            let k = lengths[0] / (view.truth[0][1] - view.truth[0][0]).norm();
+            let depths: Vec<f64> = view.truth.iter().map(|t| k * t[0].z).collect();
+            pipeline::lift_clip_at(&view.camera, &lengths, params, inputs, Some(&depths), &|| {})
+        } else {
+            pipeline::lift_clip(&view.camera, &lengths, params, inputs, view.fps, &|| {})
+        };
+        return Ok((out.map_err(|e| e.to_string())?, t.elapsed().as_secs_f64()));
     }
     // Diagnostic: one forward pass from the true first pose at the supposed scale.
     let mut lifter =

@@ -177,13 +177,7 @@ fn view_proportions(
             }
         }
     }
-    let q = |v: &mut Vec<f64>| -> Option<f64> {
-        if v.is_empty() {
-            return None;
-        }
-        v.sort_by(f64::total_cmp);
-        Some(v[((v.len() - 1) as f64 * quantile).round() as usize])
-    };
+    let q = |v: &mut Vec<f64>| quantile_of(v, quantile);
     let spine = q(&mut lengths[0]).filter(|&s| s > 1e-9)?;
     let mut out = [None; NUM_BONES];
     for i in 0..NUM_BONES {
@@ -220,11 +214,18 @@ pub fn spine_length_at_depth(
     }
     Ok(match quantile {
         None => values.iter().sum::<f64>() / values.len() as f64,
-        Some(q) => {
-            values.sort_by(f64::total_cmp);
-            values[((values.len() - 1) as f64 * q).round() as usize]
-        }
+        Some(q) => quantile_of(&mut values, q).unwrap_or(0.0),
     })
+}
+
+/// The `q` quantile of `values` (sorted in place): the value at the nearest
+/// rank, `round((n - 1) q)`; `None` if there are none.
+pub(crate) fn quantile_of(values: &mut [f64], q: f64) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    Some(values[((values.len() - 1) as f64 * q).round() as usize])
 }
 
 /// One frame's term of Eq. 5 at depth 1 (normalized units), if it shows the

@@ -486,20 +486,6 @@ pub fn farthest_depth(
     lo: f64,
     hi: f64,
 ) -> Option<f64> {
-    farthest_depth_binding(frame, camera, lengths, &|j| j != Joint::Head, lo, hi)
-}
-
-/// [`farthest_depth`] with only the bones to the joints for which `binds` holds
-/// binding; another bone that cannot reach its ray puts its joint at the ray's
-/// point closest to its parent.
-pub fn farthest_depth_binding(
-    frame: &skeleton::Pose2,
-    camera: &camera::Camera,
-    lengths: &[f64; skeleton::NUM_BONES],
-    binds: &dyn Fn(Joint) -> bool,
-    lo: f64,
-    hi: f64,
-) -> Option<f64> {
     let rays: [Option<Unit<Vector3<f64>>>; skeleton::NUM_JOINTS] = std::array::from_fn(|j| {
         frame
             .get(Joint::ALL[j])
@@ -511,17 +497,17 @@ pub fn farthest_depth_binding(
         let mut at: [Option<Vector3<f64>>; skeleton::NUM_JOINTS] = [None; skeleton::NUM_JOINTS];
         at[0] = Some(waist.into_inner() * (z / waist.z.max(1e-9)));
         for j in &Joint::ALL[1..] {
+            // The Head is a leaf: skipping it leaves no child unplaced.
+            if *j == Joint::Head {
+                continue;
+            }
             let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
             let (Some(base), Some(u)) = (at[parent.index()], rays[j.index()]) else { continue };
             let along = base.dot(&u);
             let gap2 = (base.norm_squared() - along * along).max(0.0);
             let l = lengths[bone.index()];
             if gap2 > l * l {
-                if binds(*j) {
-                    return false;
-                }
-                at[j.index()] = Some(u.into_inner() * along);
-                continue;
+                return false;
             }
             at[j.index()] = Some(u.into_inner() * (along - (l * l - gap2).sqrt()).max(0.0));
         }
@@ -553,8 +539,9 @@ pub fn farthest_depth_binding(
 /// deviations; 0 is none). A person who walks
 /// towards the camera grows in the image; held at one supposed depth the
 /// lifter would tilt every bone into depth to shorten it (docs/pipeline.md).
-/// A frame whose window has no depth takes the nearest frame's; `None` if no
-/// frame has one (no Waist anywhere, or bones far too short for the 2D).
+/// A frame whose window has no depth takes the last earlier frame's (frames
+/// before the first with one take that first one's); `None` if no frame has
+/// one (no Waist anywhere, or bones far too short for the 2D).
 pub fn depth_track(
     frames: &[skeleton::Pose2],
     camera: &camera::Camera,
@@ -585,11 +572,7 @@ pub fn depth_track(
         window.clear();
         let range = i.saturating_sub(half)..(i + half + 1).min(frames.len());
         window.extend(far[range].iter().flatten().copied());
-        if window.is_empty() {
-            continue;
-        }
-        window.sort_by(f64::total_cmp);
-        *o = Some(window[((window.len() - 1) as f64 * params.depth_quantile).round() as usize]);
+        *o = crate::proportions::quantile_of(&mut window, params.depth_quantile);
     }
     let first = out.iter().flatten().next().copied()?;
     let mut last = first;
