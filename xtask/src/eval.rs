@@ -43,7 +43,9 @@ struct Options {
     quick: bool,
     gt_lengths: bool,
     gt_init: bool,
-    oracle_branches: bool,
+    /// `--oracle-branches` (every joint) or `--oracle-only JOINTS`: the joints
+    /// whose depth branch the oracle chooses by the truth; `None`: no oracle.
+    oracle_branches: Option<[bool; 15]>,
     /// `--oracle-depth`: each frame's Waist held at its true depth, at the
     /// scale of the recovered bones (a diagnostic of the depth track).
     oracle_depth: bool,
@@ -75,7 +77,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         quick: false,
         gt_lengths: false,
         gt_init: false,
-        oracle_branches: false,
+        oracle_branches: None,
         oracle_depth: false,
         oracle_floor: None,
         per_clip: false,
@@ -145,7 +147,17 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--gt-lengths" => o.gt_lengths = true,
             "--gt-init" => o.gt_init = true,
-            "--oracle-branches" => o.oracle_branches = true,
+            "--oracle-branches" => o.oracle_branches = Some([true; 15]),
+            "--oracle-only" => {
+                let mut only = [false; 15];
+                for name in value()?.split(',') {
+                    let j = Joint::ALL.into_iter().find(|j| j.name() == name).ok_or(format!(
+                        "--oracle-only: {name} is not a joint (e.g. Neck,LeftElbow,RightWrist)"
+                    ))?;
+                    only[j.index()] = true;
+                }
+                o.oracle_branches = Some(only);
+            }
             "--oracle-depth" => o.oracle_depth = true,
             "--oracle-floor" => {
                 o.oracle_floor = Some(value()?.parse().map_err(|_| "--oracle-floor DEGREES")?)
@@ -707,7 +719,7 @@ fn evaluate(
             if params.tracks_depth() || o.oracle_depth {
                 first_at_supposed_depth(&mut out, &mut lengths, params.supposed_depth_m);
             }
-            score_view(&mut sc, &s.name, view, &out, &lengths, params, o.oracle_branches);
+            score_view(&mut sc, &s.name, view, &out, &lengths, params, o.oracle_branches.as_ref());
         }
     }
     Ok(sc)
@@ -781,8 +793,15 @@ fn first_at_supposed_depth(out: &mut [pipeline::Frame], lengths: &mut [f64; 14],
 /// whichever of the two points on its camera ray at its lifted bone length
 /// from its (possibly moved) parent is closer to the truth, after Eq. 37's
 /// alignment. The error left is what the rays and lengths allow with every
-/// depth branch chosen right.
-fn oracle_branches(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], d_s: f64) -> skeleton::Pose3 {
+/// depth branch chosen right. A joint not in `only` (`--oracle-only`) keeps
+/// its lifted side: of the two points, the one whose offset from the moved
+/// parent is nearer its lifted offset.
+fn oracle_branches(
+    pose: &skeleton::Pose3,
+    t: &[Point3<f64>; 15],
+    d_s: f64,
+    only: &[bool; 15],
+) -> skeleton::Pose3 {
     use camera::{Intersections, Ray};
     let scale = t[0].z / d_s;
     let mut out = *pose;
@@ -793,10 +812,14 @@ fn oracle_branches(pose: &skeleton::Pose3, t: &[Point3<f64>; 15], d_s: f64) -> s
         let base = out.get(parent);
         let root = out.positions_m[0];
         let error = |p: &Point3<f64>| ((p - root) * scale - (t[j.index()] - t[0])).norm();
+        let lifted = pose.get(*j) - pose.get(parent);
+        let keep = |p: &Point3<f64>| ((p - base) - lifted).norm();
         let best = match ray.sphere_intersections(&base, length) {
             Intersections::Two(a, b) => {
                 let (a, b) = (ray.at(a), ray.at(b));
-                if error(&a) <= error(&b) { a } else { b }
+                let cost: &dyn Fn(&Point3<f64>) -> f64 =
+                    if only[j.index()] { &error } else { &keep };
+                if cost(&a) <= cost(&b) { a } else { b }
             }
             Intersections::One(a) => ray.at(a),
             Intersections::None => pose.get(*j),
@@ -869,7 +892,7 @@ fn score_view(
     out: &[pipeline::Frame],
     lengths: &[f64; 14],
     params: &Params,
-    oracle: bool,
+    oracle: Option<&[bool; 15]>,
 ) {
     let action = match sc.actions.iter().position(|a| *a == view.action) {
         Some(i) => i,
@@ -914,7 +937,10 @@ fn score_view(
             .fold(0.0, f64::max);
         sc.bone_off.0 += usize::from(worst > 0.01);
         sc.bone_off.1 = sc.bone_off.1.max(worst);
-        let pose = if oracle { oracle_branches(&pose, t, params.supposed_depth_m) } else { pose };
+        let pose = match oracle {
+            Some(only) => oracle_branches(&pose, t, params.supposed_depth_m, only),
+            None => pose,
+        };
         wrong_sides(&pose, t, &mut sc.wrong_side);
         let scale = t[0].z / params.supposed_depth_m;
         let root = pose.positions_m[0];
@@ -986,9 +1012,10 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 9] = [
+    let beyond: [(&'static str, TakeFromBase); 10] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
+        ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
         ("+prior", |p, b| p.proportion_prior = b.proportion_prior),
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
@@ -1235,6 +1262,7 @@ mod tests {
                 "+R_up",
                 "+head",
                 "+ankle",
+                "+wrist",
                 "+bounds",
                 "+exact",
                 "+smooth",
@@ -1345,13 +1373,21 @@ mod tests {
                 camera::dual_point(&truth.get(j), &truth.get(parent)).unwrap();
         }
         assert!(mpjpe_eq37(&flipped.positions_m, &t, 5.0, t[0].z) > 0.01);
-        let back = oracle_branches(&flipped, &t, 5.0);
+        let back = oracle_branches(&flipped, &t, 5.0, &[true; 15]);
         for j in Joint::ALL {
             assert!((back.get(j) - truth.get(j)).norm() < 1e-9, "{}", j.name());
         }
         // Already right: nothing moves.
-        let same = oracle_branches(&truth, &t, 5.0);
+        let same = oracle_branches(&truth, &t, 5.0, &[true; 15]);
         assert!(same.positions_m.iter().zip(&t).all(|(a, b)| (a - b).norm() < 1e-9));
+        // Only the wrist: it goes back, the ankle and Head stay flipped.
+        let mut only = [false; 15];
+        only[Joint::LeftWrist.index()] = true;
+        let wrist = oracle_branches(&flipped, &t, 5.0, &only);
+        for j in Joint::ALL {
+            let expected = if j == Joint::LeftWrist { truth.get(j) } else { flipped.get(j) };
+            assert!((wrist.get(j) - expected).norm() < 1e-9, "{}", j.name());
+        }
     }
 
     #[test]
@@ -1400,5 +1436,14 @@ mod tests {
         assert!(parse(&args(&["--data", "x", "--prior", "winter"])).is_err());
         assert!(parse(&args(&["--quick"])).is_err());
         assert!(parse(&args(&["--data", "x", "--input", "noise:-1"])).is_err());
+        let only = parse(&args(&["--data", "x", "--oracle-only", "Neck,RightWrist"])).unwrap();
+        let only = only.oracle_branches.unwrap();
+        assert!(only[Joint::Neck.index()] && only[Joint::RightWrist.index()]);
+        assert_eq!(only.iter().filter(|&&b| b).count(), 2);
+        assert!(parse(&args(&["--data", "x", "--oracle-only", "Neck,Nose"])).is_err());
+        assert_eq!(
+            parse(&args(&["--data", "x", "--oracle-branches"])).unwrap().oracle_branches,
+            Some([true; 15])
+        );
     }
 }

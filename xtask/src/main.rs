@@ -58,12 +58,14 @@ tasks:
   eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole|sh|noise:SIGMA]
            [--params P.ron] [--quick] [--report OUT.json]
            [--ablation] [--depth-range] [--initial-depth] [--all-figures]
-           [--gt-lengths] [--gt-init] [--oracle-branches] [--oracle-depth] [--print-lengths]
+           [--gt-lengths] [--gt-init] [--oracle-branches] [--oracle-only JOINTS]
+           [--oracle-depth] [--print-lengths]
            lift Human3.6M and print the paper's tables beside ours (Markdown);
            --report writes OUT.json, OUT.md and OUT-*.svg plots;
            --ablation (Figure 16), --depth-range (Figure 17), --initial-depth
            (Figure 18) add the paper's figures; --oracle-branches scores every
            joint on whichever depth branch is closer to the truth (diagnostic);
+           --oracle-only Neck,LeftElbow,... does so for those joints only;
            --oracle-depth holds each frame's Waist at its true depth (diagnostic);
            --gt-lengths and --gt-init use the true bone lengths or first pose
            (diagnostics), --print-lengths prints recovered / true bone lengths";

@@ -361,3 +361,29 @@ pub fn correct_head(pose: &mut Pose3) -> Correction {
         _ => Correction::Kept,
     }
 }
+
+/// The wrist correction by the body's front (not in the paper; docs/pipeline.md):
+/// a hand works in front of the chest. When the wrist of `side` lies behind the
+/// Neck along the body's [`front`] and its depth flip about the elbow lies
+/// farther forward, the flip is adopted. The wrist is a leaf of the skeleton,
+/// so the flip moves nothing else, and it keeps the wrist's 2D projection and
+/// forearm length.
+pub fn correct_wrist(pose: &mut Pose3, side: Side) -> Correction {
+    let Some(f) = front(pose) else { return Correction::Kept };
+    let [_, elbow, wrist] = arm_joints(side);
+    let (w, e, n) = (pose.get(wrist), pose.get(elbow), pose.get(Joint::Neck));
+    let forward = (w - n).dot(&f);
+    if forward >= 0.0 {
+        return Correction::Kept;
+    }
+    match dual_point(&w, &e) {
+        Some(flipped) if (flipped - n).dot(&f) > forward => {
+            pose.positions_m[wrist.index()] = flipped;
+            Correction::Corrected {
+                candidate: Candidate::FlipEnd,
+                previous: [Some((wrist, w)), None],
+            }
+        }
+        _ => Correction::Kept,
+    }
+}

@@ -19,7 +19,7 @@
 
 pub use crate::correction::{
     ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_head,
-    correct_leg, correct_neck, front, is_arm_reversed, is_leg_reversed, leg_joints,
+    correct_leg, correct_neck, correct_wrist, front, is_arm_reversed, is_leg_reversed, leg_joints,
     neck_confidence,
 };
 pub use crate::edges::{

@@ -110,7 +110,8 @@ pub(crate) struct FrameDiagnostics {
     /// Orientation score of Eq. 11 (positive: facing the camera).
     pub(crate) orientation: f64,
     /// Corrections made: any of `left_leg right_leg neck left_arm right_arm`
-    /// (the paper's), `head left_ankle right_ankle` (docs/pipeline.md).
+    /// (the paper's), `head left_ankle right_ankle left_wrist right_wrist`
+    /// (docs/pipeline.md).
     pub(crate) corrections: Vec<String>,
     /// Final costs of the leg and upper-body solves.
     pub(crate) cost: [f64; 2],
@@ -168,6 +169,13 @@ impl FrameDiagnostics {
             ["left_ankle", "right_ankle"]
                 .iter()
                 .zip(c.ankles)
+                .filter(|(_, moved)| *moved)
+                .map(|(n, _)| (*n).to_string()),
+        )
+        .chain(
+            ["left_wrist", "right_wrist"]
+                .iter()
+                .zip(c.wrists)
                 .filter(|(_, moved)| *moved)
                 .map(|(n, _)| (*n).to_string()),
         )

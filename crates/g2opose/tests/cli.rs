@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 77.1 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 76.0 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 77.1).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 76.0).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -1828,7 +1828,10 @@ fn a_jittery_clip_is_smoothed_before_lifting_and_says_so() {
     assert!(said.contains("keypoints smoothed over 0.1 s"), "{said}");
     let (said_off, unsmoothed) = lift(&jittery, &["--params", off.to_str().unwrap()]);
     assert!(!said_off.contains("smoothed"), "{said_off}");
-    assert!(smoothed < 0.85 * unsmoothed, "{smoothed} px smoothed against {unsmoothed} px");
+    // About 6.8 px against 7.9: the whole-clip smoothing of the 3D that follows
+    // blends frames whose wrists took different branches, so the margin moves
+    // with the output rules (it was 6.8 against 8.1 before the wrist rule).
+    assert!(smoothed < 0.9 * unsmoothed, "{smoothed} px smoothed against {unsmoothed} px");
     let (said, _) = lift(&steady, &[]);
     assert!(!said.contains("smoothed"), "{said}");
 }

@@ -4,7 +4,7 @@ use camera::{Camera, Intersections, Ray};
 use constraints::{
     ArmRules, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
     OrientationWeights, Reprojection, ShoulderHipParallel, Side, correct_arm, correct_head,
-    correct_leg, correct_neck, orientation_score,
+    correct_leg, correct_neck, correct_wrist, orientation_score,
 };
 use graphopt::{
     Derivatives, Edge, EdgeId, Graph, Information, Jacobians, LinearSolver, VertexId, Vertices,
@@ -54,6 +54,9 @@ pub struct Corrections {
     /// Left and right ankle moved to their deeper solution
     /// (`Params::corrections.ankle_deeper`; not in the paper).
     pub ankles: [bool; 2],
+    /// Left and right wrist moved to the front of the Neck
+    /// (`Params::corrections.wrist_front`; not in the paper).
+    pub wrists: [bool; 2],
 }
 
 impl Default for Corrections {
@@ -67,6 +70,7 @@ impl Default for Corrections {
             right_arm: Correction::Kept,
             head: Correction::Kept,
             ankles: [false; 2],
+            wrists: [false; 2],
         }
     }
 }
@@ -584,6 +588,11 @@ impl Lifter {
         let mut pose = pose;
         if self.params.corrections.head_front {
             d.corrections.head = correct_head(&mut pose);
+        }
+        if self.params.corrections.wrist_front {
+            for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+                d.corrections.wrists[k] = correct_wrist(&mut pose, side).changed();
+            }
         }
         if self.params.corrections.ankle_deeper {
             for (k, a) in [Joint::LeftAnkle, Joint::RightAnkle].into_iter().enumerate() {

@@ -217,6 +217,14 @@ pub struct Corrections {
     /// lifter alone got 69 % right (docs/pipeline.md). Wrong for a camera at
     /// floor level looking up. Default: on.
     pub ankle_deeper: bool,
+    /// After the solves, put each wrist on the front side of the Neck's
+    /// frontal plane when its depth flip about the elbow lies farther forward
+    /// ([`constraints::correct_wrist`]; not in the paper): hands work in front
+    /// of the chest. On Human3.6M's ground truth, of a wrist's two solutions
+    /// about its true elbow, the one less far behind the Neck is the true one
+    /// in 86-95 % of the frames where one of them lies behind
+    /// (docs/pipeline.md). Default: on.
+    pub wrist_front: bool,
 }
 
 impl Default for Params {
@@ -279,6 +287,7 @@ impl Default for Corrections {
             arms: true,
             head_front: true,
             ankle_deeper: true,
+            wrist_front: true,
         }
     }
 }
@@ -300,6 +309,7 @@ impl Params {
         let mut p = self.clone();
         p.corrections.head_front = false;
         p.corrections.ankle_deeper = false;
+        p.corrections.wrist_front = false;
         p.proportion_bounds = false;
         p.proportion_prior = None;
         p.exact_bone_lengths = false;

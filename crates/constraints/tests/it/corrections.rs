@@ -4,9 +4,10 @@
 use camera::dual_point;
 use constraints::{
     ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_head,
-    correct_leg, correct_neck, front, is_arm_reversed, is_leg_reversed,
+    correct_leg, correct_neck, correct_wrist, front, is_arm_reversed, is_leg_reversed,
 };
 use nalgebra::Point3;
+use proptest::prelude::*;
 use skeleton::{Joint, Pose3};
 
 use crate::poses::{Stance, camera, pose};
@@ -202,4 +203,80 @@ fn the_head_rule_puts_a_face_point_in_front_of_the_neck_and_keeps_its_ray() {
         flipped += 1;
     }
     assert!(flipped >= 3, "only {flipped} poses had a head behind the neck to flip");
+}
+
+/// The pose of `stance` with the wrist of `side` at `forearm` from its elbow
+/// (body-independent camera-frame offset), and the wrist joint.
+fn with_wrist(stance: Stance, side: Side, forearm: nalgebra::Vector3<f64>) -> (Pose3, Joint) {
+    let (elbow, wrist) = match side {
+        Side::Left => (Joint::LeftElbow, Joint::LeftWrist),
+        Side::Right => (Joint::RightElbow, Joint::RightWrist),
+    };
+    let mut p = pose(stance);
+    p.positions_m[wrist.index()] = p.get(elbow) + forearm;
+    (p, wrist)
+}
+
+proptest! {
+    /// Whatever the arm, the wrist rule moves only the wrist, along its own
+    /// ray at its own forearm length, never backwards along the body's front,
+    /// and only a wrist that was behind the Neck; applied twice, it changes
+    /// nothing more.
+    #[test]
+    fn the_wrist_rule_only_brings_a_wrist_forward_along_its_ray(
+        yaw in -90.0..90.0f64,
+        lean in -10.0..40.0f64,
+        left in any::<bool>(),
+        (x, y, z) in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+    ) {
+        let forearm = nalgebra::Vector3::new(x, y, z);
+        prop_assume!(forearm.norm() > 0.1);
+        let forearm = forearm.normalize() * 0.25;
+        let side = if left { Side::Left } else { Side::Right };
+        let stance = Stance { yaw_deg: yaw, lean_deg: lean, ..Stance::default() };
+        let (mut p, wrist) = with_wrist(stance, side, forearm);
+        let before = p;
+        let f = front(&p).unwrap();
+        let neck = p.get(Joint::Neck);
+        let elbow = wrist.parent().unwrap();
+        let c = correct_wrist(&mut p, side);
+        for j in Joint::ALL.into_iter().filter(|&j| j != wrist) {
+            prop_assert_eq!(p.get(j), before.get(j));
+        }
+        same_pixels(&before, &p);
+        let length = |q: &Pose3| (q.get(wrist) - q.get(elbow)).norm();
+        prop_assert!((length(&p) - length(&before)).abs() < 1e-9);
+        let forward = |q: &Pose3| (q.get(wrist) - neck).dot(&f);
+        prop_assert!(forward(&p) >= forward(&before));
+        if c.changed() {
+            prop_assert!(forward(&before) < 0.0);
+            prop_assert!(forward(&p) > forward(&before));
+        }
+        let again = p;
+        prop_assert_eq!(correct_wrist(&mut p, side), Correction::Kept);
+        same_pose(&p, &again, 0.0);
+    }
+}
+
+#[test]
+fn the_wrist_rule_brings_a_hand_behind_the_chest_back_in_front() {
+    let mut flipped = 0;
+    for yaw in [-60.0, -20.0, 0.0, 30.0, 60.0] {
+        let stance = Stance { yaw_deg: yaw, ..Stance::default() };
+        // The right forearm reaching forward and down: the hand in front.
+        let f = front(&pose(stance)).unwrap();
+        let down = (pose(stance).get(Joint::Waist) - pose(stance).get(Joint::Neck)).normalize();
+        let (mut p, wrist) = with_wrist(stance, Side::Right, 0.25 * (0.8 * f + 0.6 * down));
+        let right = p;
+        assert_eq!(correct_wrist(&mut p, Side::Right), Correction::Kept, "yaw {yaw}");
+        let behind = dual_point(&p.get(wrist), &p.get(Joint::RightElbow)).unwrap();
+        if (behind - p.get(Joint::Neck)).dot(&f) >= 0.0 {
+            continue; // both solutions in front of the chest: nothing to decide
+        }
+        p.positions_m[wrist.index()] = behind;
+        assert!(correct_wrist(&mut p, Side::Right).changed(), "yaw {yaw}");
+        same_pose(&p, &right, 1e-9);
+        flipped += 1;
+    }
+    assert!(flipped >= 3, "only {flipped} poses had a hand behind the chest to flip");
 }
