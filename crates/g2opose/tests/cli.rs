@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 76.0 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 73.3 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 76.0).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 73.3).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -1084,9 +1084,17 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
     }
     let camera = dir.join("camera.ron");
     std::fs::write(&camera, CAMERA_RON).unwrap();
+    // The solves stop at a relative tolerance (1e-3), so their result depends
+    // on the last bit of their input by up to centimetres where a joint's two
+    // solutions meet (the defaults move this clip's right wrist at frame 10
+    // by 24 mm between the JSON and the CSV); the formats are compared with
+    // the solves run to convergence.
+    let converged = dir.join("converged.ron");
+    std::fs::write(&converged, "(solver_rel_tol: 1e-12, max_iterations: 200)").unwrap();
     let lift = |input: &Path, out: &Path| {
         let fps: &[&str] = if input.ends_with("tasks.csv") { &[] } else { &["--fps", "25"] };
-        let args = lift_args(input, &camera, out, &[&["--image-size", "1000x1000"], fps].concat());
+        let params = ["--image-size", "1000x1000", "--params", converged.to_str().unwrap()];
+        let args = lift_args(input, &camera, out, &[&params[..], fps].concat());
         run(&strs(&args))
     };
     let reference = dir.join("json.json");
@@ -1116,12 +1124,10 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
             assert_eq!(a.len(), b.len(), "{name} frame {f}");
             let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
             assert!(worst < 1e-6, "{name} frame {f}: keypoints {worst} px from the JSON's");
-            // The solves stop at a relative tolerance, so their result depends on
-            // their start by up to millimetres, and a warm start carries the last
-            // bit on: the backward pass moves this clip's frame 10 by 3 mm.
+            // Run to convergence, the same keypoints give the same joints.
             let (a, b) = (joints_of(&reference, f), joints_of(&v, f));
             let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-            assert!(worst < 0.01, "{name} frame {f}: {worst} m from the JSON's");
+            assert!(worst < 1e-5, "{name} frame {f}: {worst} m from the JSON's");
         }
         if name == "tasks.csv" {
             assert!((v["fps"].as_f64().unwrap() - 25.0).abs() < 1e-9, "{}", v["fps"]);

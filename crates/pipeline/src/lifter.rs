@@ -180,6 +180,16 @@ fn depth_order_loss(p: &Params) -> constraints::Softplus {
     constraints::Softplus::Falling { gamma: 100.0, beta: p.terms.depth_order_beta_per_m }
 }
 
+/// A stage's own edges beyond its joints' reprojection and bone edges.
+struct Extra {
+    /// Depth-order edges whose `r` is the frame's orientation score.
+    depth_orders: Vec<EdgeId>,
+    /// The Waist depth prior.
+    waist_prior: Option<EdgeId>,
+    /// The knee-deeper terms: edge, knee, hip.
+    knee_orders: Vec<(EdgeId, Joint, Joint)>,
+}
+
 /// One of the two per-frame graphs with its cached solver structure.
 #[derive(Debug)]
 struct Stage {
@@ -195,6 +205,10 @@ struct Stage {
     depth_orders: Vec<EdgeId>,
     /// The Waist depth prior (legs only).
     waist_prior: Option<EdgeId>,
+    /// The knee-deeper terms (legs only, `terms.knee_deeper`): edge, knee,
+    /// hip; each frame's `r` is 1 when the knee is lower in the image than
+    /// the hip, else 0.
+    knee_orders: Vec<(EdgeId, Joint, Joint)>,
 }
 
 pub(crate) const LEG_JOINTS: [Joint; 7] = [
@@ -381,10 +395,7 @@ impl Lifter {
         wr: f64,
         joints: &'static [Joint],
         fixed: usize,
-        extra: impl FnOnce(
-            &mut Graph,
-            &dyn Fn(Joint) -> VertexId,
-        ) -> Result<(Vec<EdgeId>, Option<EdgeId>), Error>,
+        extra: impl FnOnce(&mut Graph, &dyn Fn(Joint) -> VertexId) -> Result<Extra, Error>,
     ) -> Result<Stage, Error> {
         let mut graph = Graph::new();
         let mut vertex = [None; NUM_JOINTS];
@@ -399,9 +410,18 @@ impl Lifter {
         // The Waist has no parent bone; every other free joint has one.
         Self::add_bones(&mut graph, &vertex, lengths, free, p.terms.bone_length)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
-        let (depth_orders, waist_prior) = extra(&mut graph, &v)?;
+        let Extra { depth_orders, waist_prior, knee_orders } = extra(&mut graph, &v)?;
         let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
-        Ok(Stage { graph, workspace, joints, vertex, reprojection, depth_orders, waist_prior })
+        Ok(Stage {
+            graph,
+            workspace,
+            joints,
+            vertex,
+            reprojection,
+            depth_orders,
+            waist_prior,
+            knee_orders,
+        })
     }
 
     fn leg_stage(
@@ -428,7 +448,22 @@ impl Lifter {
                 target: p.supposed_depth_m,
                 weight: p.terms.waist_depth,
             })?;
-            Ok((depth_orders, Some(waist_prior)))
+            let mut knee_orders = Vec::new();
+            if p.terms.knee_deeper > 0.0 {
+                for (knee, hip) in
+                    [(Joint::LeftKnee, Joint::LeftHip), (Joint::RightKnee, Joint::RightHip)]
+                {
+                    let e = DepthOrder::new(
+                        v(knee),
+                        v(hip),
+                        0.0,
+                        depth_order_loss(p),
+                        p.terms.knee_deeper,
+                    );
+                    knee_orders.push((graph.add_edge(e)?, knee, hip));
+                }
+            }
+            Ok(Extra { depth_orders, waist_prior: Some(waist_prior), knee_orders })
         })
     }
 
@@ -468,7 +503,7 @@ impl Lifter {
             );
             a.weight = t.shoulder_hip;
             graph.add_edge(a)?;
-            Ok((depth_orders, None))
+            Ok(Extra { depth_orders, waist_prior: None, knee_orders: Vec::new() })
         })
     }
 
@@ -701,6 +736,13 @@ impl Lifter {
         for &e in &stage.depth_orders {
             if let Some(edge) = stage.graph.edge_mut::<DepthOrder>(e) {
                 edge.r = r;
+            }
+        }
+        for &(e, knee, hip) in &stage.knee_orders {
+            let below =
+                frame.get(knee).zip(frame.get(hip)).is_some_and(|(k, h)| k.pixel().y > h.pixel().y);
+            if let Some(edge) = stage.graph.edge_mut::<DepthOrder>(e) {
+                edge.r = if below { 1.0 } else { 0.0 };
             }
         }
         if let Some(e) = stage.waist_prior

@@ -191,6 +191,15 @@ pub struct Terms {
     /// A prior holding the Waist at `d_s` (the paper has none; without it the
     /// body slides along the rays, paper notes, point 1). Default: 1.
     pub waist_depth: f64,
+    /// A knee lower in the image than its hip is pushed to lie deeper than
+    /// it, through the depth-order loss `S2` (not in the paper): a camera
+    /// above the knees looks down along the thigh. On Human3.6M's truth such
+    /// a knee is the deeper in 71-73 % of the frames where the side matters;
+    /// as a soft term it decides where the knee's two solutions meet and
+    /// seldom overrules the 2D elsewhere (docs/pipeline.md). 0 switches it
+    /// off; `Params::paper` has it off. Default: 3e-2, chosen by leaving
+    /// subjects out over 0.01 / 0.03 / 0.1 / 0.3.
+    pub knee_deeper: f64,
 }
 
 /// Which reverse-joint corrections of Section 3.3 run.
@@ -274,6 +283,7 @@ impl Default for Terms {
             arm_suppression: 3e-3,
             depth_order_beta_per_m: 10.0,
             waist_depth: 1.0,
+            knee_deeper: 3e-2,
         }
     }
 }
@@ -294,9 +304,10 @@ impl Default for Corrections {
 
 impl Params {
     /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
-    /// the defaults with every rule beyond the paper switched off (the Head and
-    /// ankle rules, the anthropometric bounds, exact bone lengths, whole-clip
-    /// smoothing), so the paper can be reproduced.
+    /// the defaults with every rule beyond the paper switched off (the Head,
+    /// ankle and wrist rules, the knee term, the anthropometric bounds, exact
+    /// bone lengths, whole-clip smoothing, the backward pass, the depth
+    /// track), so the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
@@ -310,6 +321,7 @@ impl Params {
         p.corrections.head_front = false;
         p.corrections.ankle_deeper = false;
         p.corrections.wrist_front = false;
+        p.terms.knee_deeper = 0.0;
         p.proportion_bounds = false;
         p.proportion_prior = None;
         p.exact_bone_lengths = false;
@@ -425,6 +437,7 @@ impl Params {
             ("terms.leg_suppression", t.leg_suppression),
             ("terms.arm_suppression", t.arm_suppression),
             ("terms.waist_depth", t.waist_depth),
+            ("terms.knee_deeper", t.knee_deeper),
             ("terms.depth_order_beta_per_m", t.depth_order_beta_per_m),
         ] {
             if !(w.is_finite() && w >= 0.0) {

@@ -320,3 +320,45 @@ fn given_depths_must_be_one_positive_depth_per_frame_and_the_supposed_one_change
     let held = lift_clip(&camera(), &lengths, &params, &inputs, synthetic::FPS, &|| {}).unwrap();
     assert_eq!(at(&[params.supposed_depth_m; 60]).unwrap(), held);
 }
+
+#[test]
+fn the_knee_term_puts_more_knees_on_their_true_depth_side() {
+    // The synthetic walk seen from a camera 0.8 m higher than the test
+    // camera, about Human3.6M's, above the knees, with the true lengths: the
+    // share of frames (where the side matters) in which a lifted knee lies on
+    // the other side of its hip along its ray than the true knee. (From the
+    // test camera at waist height, where a knee is as often nearer as deeper,
+    // the term is wrong, and it is: 0.41 against 0.36; from above, 0.12
+    // against 0.32.)
+    let truth: Vec<skeleton::Pose3> = synthetic::motion(1000, 5.0)
+        .into_iter()
+        .map(|p| skeleton::Pose3 {
+            positions_m: p.positions_m.map(|q| q + nalgebra::Vector3::new(0.0, 0.8, 0.0)),
+        })
+        .collect();
+    let inputs: Vec<Pose2> = truth.iter().map(|t| project(&camera(), t)).collect();
+    let lengths = truth[0].bone_lengths_m();
+    let wrong = |knee_deeper: f64| {
+        let mut params = Params::default();
+        params.terms.knee_deeper = knee_deeper;
+        let mut lifter = Lifter::new(camera(), lengths, params).unwrap();
+        let (mut wrong, mut counted) = (0, 0);
+        for (t, f) in truth.iter().zip(&inputs) {
+            let pose = lifter.lift(f).unwrap().pose.unwrap();
+            for (knee, hip) in
+                [(Joint::LeftKnee, Joint::LeftHip), (Joint::RightKnee, Joint::RightHip)]
+            {
+                let ray = t.get(knee).coords.normalize();
+                let along = (t.get(knee) - t.get(hip)).dot(&ray);
+                if along.abs() > 0.05 {
+                    counted += 1;
+                    wrong += usize::from((pose.get(knee) - pose.get(hip)).dot(&ray) * along < 0.0);
+                }
+            }
+        }
+        assert!(counted > 100, "only {counted} knee sides matter");
+        wrong as f64 / counted as f64
+    };
+    let (on, off) = (wrong(Params::default().terms.knee_deeper), wrong(0.0));
+    assert!(on < off, "knees on the wrong side: {on:.3} with the term, {off:.3} without");
+}
