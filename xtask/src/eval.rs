@@ -1012,11 +1012,12 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 11] = [
+    let beyond: [(&'static str, TakeFromBase); 12] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
         ("+knee", |p, b| p.terms.knee_deeper = b.terms.knee_deeper),
+        ("+elbow", |p, b| p.terms.elbow_deeper = b.terms.elbow_deeper),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
         ("+prior", |p, b| p.proportion_prior = b.proportion_prior),
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
@@ -1265,6 +1266,7 @@ mod tests {
                 "+ankle",
                 "+wrist",
                 "+knee",
+                "+elbow",
                 "+bounds",
                 "+exact",
                 "+smooth",

@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 73.3 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 74.7 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 73.3).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 74.7).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -1807,8 +1807,16 @@ fn a_jittery_clip_is_smoothed_before_lifting_and_says_so() {
     let steady = write_clip("steady.json", clean.iter().map(|p| frame(p, &mut rng, 0.0)).collect());
     let camera_file = dir.join("camera.ron");
     std::fs::write(&camera_file, CAMERA_RON).unwrap();
+    // The 3D's own whole-clip smoothing is off in both runs compared: it
+    // blends frames whose limbs took different depth branches, which moves
+    // the joints off their rays by amounts the output rules change (with it,
+    // 6.8 against 8.1 px before the wrist rule, 7.0 against 7.7 after the
+    // elbow term). Without it, every joint lies on the ray of the 2D it was
+    // lifted from.
+    let on = dir.join("on.ron");
+    std::fs::write(&on, "(clip_smoothing_s: 0.0)").unwrap();
     let off = dir.join("off.ron");
-    std::fs::write(&off, "(keypoint_smoothing_s: 0.0)").unwrap();
+    std::fs::write(&off, "(keypoint_smoothing_s: 0.0, clip_smoothing_s: 0.0)").unwrap();
     // Lifts `input`, returning stderr and how far the lifted joints project
     // from the noise-free 2D, mean pixels. (Their depth is not compared: on
     // this adversarial walk a limb takes its mirrored branch for long runs on
@@ -1830,14 +1838,14 @@ fn a_jittery_clip_is_smoothed_before_lifting_and_says_so() {
         }
         (stderr(&o), total / f64::from(n))
     };
-    let (said, smoothed) = lift(&jittery, &[]);
+    let (said, _) = lift(&jittery, &[]);
     assert!(said.contains("keypoints smoothed over 0.1 s"), "{said}");
+    let (said_on, smoothed) = lift(&jittery, &["--params", on.to_str().unwrap()]);
+    assert!(said_on.contains("keypoints smoothed over 0.1 s"), "{said_on}");
     let (said_off, unsmoothed) = lift(&jittery, &["--params", off.to_str().unwrap()]);
     assert!(!said_off.contains("smoothed"), "{said_off}");
-    // About 6.8 px against 7.9: the whole-clip smoothing of the 3D that follows
-    // blends frames whose wrists took different branches, so the margin moves
-    // with the output rules (it was 6.8 against 8.1 before the wrist rule).
-    assert!(smoothed < 0.9 * unsmoothed, "{smoothed} px smoothed against {unsmoothed} px");
+    // 2.9 px against 5.8: the smoothing halves the 5 px jitter the lift sees.
+    assert!(smoothed < 0.7 * unsmoothed, "{smoothed} px smoothed against {unsmoothed} px");
     let (said, _) = lift(&steady, &[]);
     assert!(!said.contains("smoothed"), "{said}");
 }

@@ -186,8 +186,8 @@ struct Extra {
     depth_orders: Vec<EdgeId>,
     /// The Waist depth prior.
     waist_prior: Option<EdgeId>,
-    /// The knee-deeper terms: edge, knee, hip.
-    knee_orders: Vec<(EdgeId, Joint, Joint)>,
+    /// The deeper-when-below terms: edge, joint, parent.
+    deeper_below: Vec<(EdgeId, Joint, Joint)>,
 }
 
 /// One of the two per-frame graphs with its cached solver structure.
@@ -205,10 +205,11 @@ struct Stage {
     depth_orders: Vec<EdgeId>,
     /// The Waist depth prior (legs only).
     waist_prior: Option<EdgeId>,
-    /// The knee-deeper terms (legs only, `terms.knee_deeper`): edge, knee,
-    /// hip; each frame's `r` is 1 when the knee is lower in the image than
-    /// the hip, else 0.
-    knee_orders: Vec<(EdgeId, Joint, Joint)>,
+    /// The terms pushing a joint lower in the image than its parent to lie
+    /// deeper (`terms.knee_deeper` in the legs, `terms.elbow_deeper` in the
+    /// upper body): edge, joint, parent; each frame's `r` is 1 when the joint
+    /// is lower in the image than its parent, else 0.
+    deeper_below: Vec<(EdgeId, Joint, Joint)>,
 }
 
 pub(crate) const LEG_JOINTS: [Joint; 7] = [
@@ -410,7 +411,7 @@ impl Lifter {
         // The Waist has no parent bone; every other free joint has one.
         Self::add_bones(&mut graph, &vertex, lengths, free, p.terms.bone_length)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
-        let Extra { depth_orders, waist_prior, knee_orders } = extra(&mut graph, &v)?;
+        let Extra { depth_orders, waist_prior, deeper_below } = extra(&mut graph, &v)?;
         let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
         Ok(Stage {
             graph,
@@ -420,8 +421,30 @@ impl Lifter {
             reprojection,
             depth_orders,
             waist_prior,
-            knee_orders,
+            deeper_below,
         })
+    }
+
+    /// For each of `joints`, with a positive `weight`, the depth-order loss
+    /// `S2(r (z_joint - z_parent))` whose `r` [`Lifter::solve`] sets from the 2D:
+    /// a joint lower in the image than its parent is pushed to lie deeper.
+    fn deeper_below(
+        graph: &mut Graph,
+        v: &dyn Fn(Joint) -> VertexId,
+        p: &Params,
+        joints: [Joint; 2],
+        weight: f64,
+    ) -> Result<Vec<(EdgeId, Joint, Joint)>, Error> {
+        let mut out = Vec::new();
+        if weight <= 0.0 {
+            return Ok(out);
+        }
+        for j in joints {
+            let Some(parent) = j.parent() else { continue };
+            let e = DepthOrder::new(v(j), v(parent), 0.0, depth_order_loss(p), weight);
+            out.push((graph.add_edge(e)?, j, parent));
+        }
+        Ok(out)
     }
 
     fn leg_stage(
@@ -448,22 +471,14 @@ impl Lifter {
                 target: p.supposed_depth_m,
                 weight: p.terms.waist_depth,
             })?;
-            let mut knee_orders = Vec::new();
-            if p.terms.knee_deeper > 0.0 {
-                for (knee, hip) in
-                    [(Joint::LeftKnee, Joint::LeftHip), (Joint::RightKnee, Joint::RightHip)]
-                {
-                    let e = DepthOrder::new(
-                        v(knee),
-                        v(hip),
-                        0.0,
-                        depth_order_loss(p),
-                        p.terms.knee_deeper,
-                    );
-                    knee_orders.push((graph.add_edge(e)?, knee, hip));
-                }
-            }
-            Ok(Extra { depth_orders, waist_prior: Some(waist_prior), knee_orders })
+            let deeper_below = Self::deeper_below(
+                graph,
+                v,
+                p,
+                [Joint::LeftKnee, Joint::RightKnee],
+                p.terms.knee_deeper,
+            )?;
+            Ok(Extra { depth_orders, waist_prior: Some(waist_prior), deeper_below })
         })
     }
 
@@ -503,7 +518,14 @@ impl Lifter {
             );
             a.weight = t.shoulder_hip;
             graph.add_edge(a)?;
-            Ok(Extra { depth_orders, waist_prior: None, knee_orders: Vec::new() })
+            let deeper_below = Self::deeper_below(
+                graph,
+                v,
+                p,
+                [Joint::LeftElbow, Joint::RightElbow],
+                t.elbow_deeper,
+            )?;
+            Ok(Extra { depth_orders, waist_prior: None, deeper_below })
         })
     }
 
@@ -738,9 +760,11 @@ impl Lifter {
                 edge.r = r;
             }
         }
-        for &(e, knee, hip) in &stage.knee_orders {
-            let below =
-                frame.get(knee).zip(frame.get(hip)).is_some_and(|(k, h)| k.pixel().y > h.pixel().y);
+        for &(e, joint, parent) in &stage.deeper_below {
+            let below = frame
+                .get(joint)
+                .zip(frame.get(parent))
+                .is_some_and(|(c, p)| c.pixel().y > p.pixel().y);
             if let Some(edge) = stage.graph.edge_mut::<DepthOrder>(e) {
                 edge.r = if below { 1.0 } else { 0.0 };
             }

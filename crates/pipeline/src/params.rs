@@ -200,6 +200,13 @@ pub struct Terms {
     /// off; `Params::paper` has it off. Default: 3e-2, chosen by leaving
     /// subjects out over 0.01 / 0.03 / 0.1 / 0.3.
     pub knee_deeper: f64,
+    /// The same term for an elbow lower in the image than its shoulder, in
+    /// the upper-body solve (not in the paper): on Human3.6M's truth such an
+    /// elbow is the deeper in 62-63 % of the frames where the side matters,
+    /// where the lifter had it deeper in half (docs/pipeline.md). 0 switches
+    /// it off; `Params::paper` has it off. Default: 1e-2, chosen by leaving
+    /// subjects out over 0.003 / 0.01 / 0.03.
+    pub elbow_deeper: f64,
 }
 
 /// Which reverse-joint corrections of Section 3.3 run.
@@ -284,6 +291,7 @@ impl Default for Terms {
             depth_order_beta_per_m: 10.0,
             waist_depth: 1.0,
             knee_deeper: 3e-2,
+            elbow_deeper: 1e-2,
         }
     }
 }
@@ -305,7 +313,7 @@ impl Default for Corrections {
 impl Params {
     /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
     /// the defaults with every rule beyond the paper switched off (the Head,
-    /// ankle and wrist rules, the knee term, the anthropometric bounds, exact
+    /// ankle and wrist rules, the knee and elbow terms, the anthropometric bounds, exact
     /// bone lengths, whole-clip smoothing, the backward pass, the depth
     /// track), so the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
@@ -322,6 +330,7 @@ impl Params {
         p.corrections.ankle_deeper = false;
         p.corrections.wrist_front = false;
         p.terms.knee_deeper = 0.0;
+        p.terms.elbow_deeper = 0.0;
         p.proportion_bounds = false;
         p.proportion_prior = None;
         p.exact_bone_lengths = false;
@@ -438,6 +447,7 @@ impl Params {
             ("terms.arm_suppression", t.arm_suppression),
             ("terms.waist_depth", t.waist_depth),
             ("terms.knee_deeper", t.knee_deeper),
+            ("terms.elbow_deeper", t.elbow_deeper),
             ("terms.depth_order_beta_per_m", t.depth_order_beta_per_m),
         ] {
             if !(w.is_finite() && w >= 0.0) {

@@ -321,44 +321,59 @@ fn given_depths_must_be_one_positive_depth_per_frame_and_the_supposed_one_change
     assert_eq!(at(&[params.supposed_depth_m; 60]).unwrap(), held);
 }
 
-#[test]
-fn the_knee_term_puts_more_knees_on_their_true_depth_side() {
-    // The synthetic walk seen from a camera 0.8 m higher than the test
-    // camera, about Human3.6M's, above the knees, with the true lengths: the
-    // share of frames (where the side matters) in which a lifted knee lies on
-    // the other side of its hip along its ray than the true knee. (From the
-    // test camera at waist height, where a knee is as often nearer as deeper,
-    // the term is wrong, and it is: 0.41 against 0.36; from above, 0.12
-    // against 0.32.)
+/// On the synthetic walk seen from `lift_m` higher than the test camera, with
+/// the true lengths, the share of frames (where the side matters) in which the
+/// lifted `joints` lie on the other side of their parents along their rays
+/// than the truth, with the parameters `set` gives.
+fn wrong_side(lift_m: f64, joints: [Joint; 2], set: impl Fn(&mut Params)) -> f64 {
     let truth: Vec<skeleton::Pose3> = synthetic::motion(1000, 5.0)
         .into_iter()
         .map(|p| skeleton::Pose3 {
-            positions_m: p.positions_m.map(|q| q + nalgebra::Vector3::new(0.0, 0.8, 0.0)),
+            positions_m: p.positions_m.map(|q| q + nalgebra::Vector3::new(0.0, lift_m, 0.0)),
         })
         .collect();
     let inputs: Vec<Pose2> = truth.iter().map(|t| project(&camera(), t)).collect();
-    let lengths = truth[0].bone_lengths_m();
-    let wrong = |knee_deeper: f64| {
-        let mut params = Params::default();
-        params.terms.knee_deeper = knee_deeper;
-        let mut lifter = Lifter::new(camera(), lengths, params).unwrap();
-        let (mut wrong, mut counted) = (0, 0);
-        for (t, f) in truth.iter().zip(&inputs) {
-            let pose = lifter.lift(f).unwrap().pose.unwrap();
-            for (knee, hip) in
-                [(Joint::LeftKnee, Joint::LeftHip), (Joint::RightKnee, Joint::RightHip)]
-            {
-                let ray = t.get(knee).coords.normalize();
-                let along = (t.get(knee) - t.get(hip)).dot(&ray);
-                if along.abs() > 0.05 {
-                    counted += 1;
-                    wrong += usize::from((pose.get(knee) - pose.get(hip)).dot(&ray) * along < 0.0);
-                }
+    let mut params = Params::default();
+    set(&mut params);
+    let mut lifter = Lifter::new(camera(), truth[0].bone_lengths_m(), params).unwrap();
+    let (mut wrong, mut counted) = (0, 0);
+    for (t, f) in truth.iter().zip(&inputs) {
+        let pose = lifter.lift(f).unwrap().pose.unwrap();
+        for j in joints {
+            let parent = j.parent().unwrap();
+            let ray = t.get(j).coords.normalize();
+            let along = (t.get(j) - t.get(parent)).dot(&ray);
+            if along.abs() > 0.05 {
+                counted += 1;
+                wrong += usize::from((pose.get(j) - pose.get(parent)).dot(&ray) * along < 0.0);
             }
         }
-        assert!(counted > 100, "only {counted} knee sides matter");
-        wrong as f64 / counted as f64
-    };
-    let (on, off) = (wrong(Params::default().terms.knee_deeper), wrong(0.0));
+    }
+    assert!(counted > 100, "only {counted} sides matter");
+    wrong as f64 / counted as f64
+}
+
+#[test]
+fn the_knee_term_puts_more_knees_on_their_true_depth_side() {
+    // From a camera 0.8 m higher than the test camera, about Human3.6M's,
+    // above the knees: 0.12 against 0.32. From the test camera at waist
+    // height, where a knee is as often nearer as deeper, the term is wrong,
+    // and it is: 0.41 against 0.36.
+    let knees = [Joint::LeftKnee, Joint::RightKnee];
+    let on = wrong_side(0.8, knees, |_| {});
+    let off = wrong_side(0.8, knees, |p| p.terms.knee_deeper = 0.0);
     assert!(on < off, "knees on the wrong side: {on:.3} with the term, {off:.3} without");
+}
+
+#[test]
+fn the_elbow_term_puts_more_elbows_on_their_true_depth_side() {
+    // The walk from a camera 1.5 m higher than the test camera, looking down
+    // on the shoulders: 0.13 against 0.29. The term needs a camera above the
+    // shoulders: from 0.8 m higher, about level with them, a hanging upper
+    // arm barely leaves the image plane, the swinging ones are as often
+    // nearer as deeper, and the term is wrong (0.24 against 0.18).
+    let elbows = [Joint::LeftElbow, Joint::RightElbow];
+    let on = wrong_side(1.5, elbows, |_| {});
+    let off = wrong_side(1.5, elbows, |p| p.terms.elbow_deeper = 0.0);
+    assert!(on < off, "elbows on the wrong side: {on:.3} with the term, {off:.3} without");
 }
