@@ -344,18 +344,27 @@ pub fn correct_neck(pose: &mut Pose3, rules: &NeckRules) -> Correction {
 /// skeleton, so the flip moves nothing else, and it keeps the Head's 2D
 /// projection and bone length.
 pub fn correct_head(pose: &mut Pose3) -> Correction {
-    let Some(f) = front(pose) else { return Correction::Kept };
-    let (head, neck) = (pose.get(Joint::Head), pose.get(Joint::Neck));
-    let forward = (head - neck).dot(&f);
+    leaf_to_front(pose, Joint::Head)
+}
+
+/// The leaf joint `leaf` (Head or a wrist) flipped about its parent when it
+/// lies behind the Neck along the body's [`front`] and its flip lies farther
+/// forward: [`correct_head`] and [`correct_wrist`].
+fn leaf_to_front(pose: &mut Pose3, leaf: Joint) -> Correction {
+    let (Some(f), Some(parent)) = (front(pose), leaf.parent()) else {
+        return Correction::Kept;
+    };
+    let (at, base, neck) = (pose.get(leaf), pose.get(parent), pose.get(Joint::Neck));
+    let forward = (at - neck).dot(&f);
     if forward >= 0.0 {
         return Correction::Kept;
     }
-    match dual_point(&head, &neck) {
+    match dual_point(&at, &base) {
         Some(flipped) if (flipped - neck).dot(&f) > forward => {
-            pose.positions_m[Joint::Head.index()] = flipped;
+            pose.positions_m[leaf.index()] = flipped;
             Correction::Corrected {
                 candidate: Candidate::FlipEnd,
-                previous: [Some((Joint::Head, head)), None],
+                previous: [Some((leaf, at)), None],
             }
         }
         _ => Correction::Kept,
@@ -369,21 +378,5 @@ pub fn correct_head(pose: &mut Pose3) -> Correction {
 /// so the flip moves nothing else, and it keeps the wrist's 2D projection and
 /// forearm length.
 pub fn correct_wrist(pose: &mut Pose3, side: Side) -> Correction {
-    let Some(f) = front(pose) else { return Correction::Kept };
-    let [_, elbow, wrist] = arm_joints(side);
-    let (w, e, n) = (pose.get(wrist), pose.get(elbow), pose.get(Joint::Neck));
-    let forward = (w - n).dot(&f);
-    if forward >= 0.0 {
-        return Correction::Kept;
-    }
-    match dual_point(&w, &e) {
-        Some(flipped) if (flipped - n).dot(&f) > forward => {
-            pose.positions_m[wrist.index()] = flipped;
-            Correction::Corrected {
-                candidate: Candidate::FlipEnd,
-                previous: [Some((wrist, w)), None],
-            }
-        }
-        _ => Correction::Kept,
-    }
+    leaf_to_front(pose, arm_joints(side)[2])
 }

@@ -166,18 +166,11 @@ impl FrameDiagnostics {
         .map(|(n, _)| (*n).to_string())
         .chain(c.head.changed().then(|| "head".to_string()))
         .chain(
-            ["left_ankle", "right_ankle"]
-                .iter()
-                .zip(c.ankles)
+            [(["left_ankle", "right_ankle"], c.ankles), (["left_wrist", "right_wrist"], c.wrists)]
+                .into_iter()
+                .flat_map(|(names, moved)| names.into_iter().zip(moved))
                 .filter(|(_, moved)| *moved)
-                .map(|(n, _)| (*n).to_string()),
-        )
-        .chain(
-            ["left_wrist", "right_wrist"]
-                .iter()
-                .zip(c.wrists)
-                .filter(|(_, moved)| *moved)
-                .map(|(n, _)| (*n).to_string()),
+                .map(|(n, _)| n.to_string()),
         )
         .collect();
         Self {

@@ -313,9 +313,9 @@ impl Default for Corrections {
 impl Params {
     /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
     /// the defaults with every rule beyond the paper switched off (the Head,
-    /// ankle and wrist rules, the knee and elbow terms, the anthropometric bounds, exact
-    /// bone lengths, whole-clip smoothing, the backward pass, the depth
-    /// track), so the paper can be reproduced.
+    /// ankle and wrist rules, the knee and elbow terms, the anthropometric
+    /// bounds, exact bone lengths, whole-clip smoothing, the backward pass, the
+    /// depth track), so the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
