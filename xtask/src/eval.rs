@@ -998,7 +998,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     let mut steps = vec![("E_R", p.clone())];
     p.terms.bone_length = base.terms.bone_length;
     steps.push(("+E_L", p.clone()));
-    p.terms.orientation = base.terms.orientation;
+    p.terms.orientation = paper.terms.orientation;
     p.terms.shoulder_hip = base.terms.shoulder_hip;
     steps.push(("+E_O", p.clone()));
     p.terms.leg_suppression = base.terms.leg_suppression;
@@ -1012,12 +1012,13 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 12] = [
+    let beyond: [(&'static str, TakeFromBase); 13] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
         ("+knee", |p, b| p.terms.knee_deeper = b.terms.knee_deeper),
         ("+elbow", |p, b| p.terms.elbow_deeper = b.terms.elbow_deeper),
+        ("+orientation", |p, b| p.terms.orientation = b.terms.orientation),
         ("+bounds", |p, b| p.proportion_bounds = b.proportion_bounds),
         ("+prior", |p, b| p.proportion_prior = b.proportion_prior),
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
@@ -1267,6 +1268,7 @@ mod tests {
                 "+wrist",
                 "+knee",
                 "+elbow",
+                "+orientation",
                 "+bounds",
                 "+exact",
                 "+smooth",

@@ -173,7 +173,11 @@ pub struct Terms {
     pub reprojection: f64,
     /// `E_L`, Eq. 23. Default: 10 (bones ten times stiffer than reprojection).
     pub bone_length: f64,
-    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 3e-2.
+    /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 0.1, chosen leaving subjects out
+    /// after the knee and elbow terms over 0.01 / 0.03 / 0.05 / 0.1 (all ten
+    /// folds; docs/results.md): once those terms hold the knees and elbows, a
+    /// firmer orientation helps the hips and shoulders. `Params::paper` keeps
+    /// [`Terms::PAPER_ORIENTATION`].
     pub orientation: f64,
     /// `E_A`, Eq. 27. Default: 3e-2.
     pub shoulder_hip: f64,
@@ -279,12 +283,18 @@ impl Default for Params {
     }
 }
 
+impl Terms {
+    /// The orientation weight of `Params::paper`: the one chosen for the
+    /// paper's terms alone (docs/pipeline.md), which `--mode paper` reproduces.
+    pub const PAPER_ORIENTATION: f64 = 3e-2;
+}
+
 impl Default for Terms {
     fn default() -> Self {
         Self {
             reprojection: 1.0,
             bone_length: 10.0,
-            orientation: 3e-2,
+            orientation: 1e-1,
             shoulder_hip: 3e-2,
             leg_suppression: 3e-2,
             arm_suppression: 3e-3,
@@ -313,9 +323,10 @@ impl Default for Corrections {
 impl Params {
     /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
     /// the defaults with every rule beyond the paper switched off (the Head,
-    /// ankle and wrist rules, the knee and elbow terms, the anthropometric
-    /// bounds, exact bone lengths, whole-clip smoothing, the backward pass, the
-    /// depth track), so the paper can be reproduced.
+    /// ankle and wrist rules, the knee and elbow terms and the orientation
+    /// weight chosen with them, the anthropometric bounds, exact bone
+    /// lengths, whole-clip smoothing, the backward pass, the depth track), so
+    /// the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
@@ -331,6 +342,7 @@ impl Params {
         p.corrections.wrist_front = false;
         p.terms.knee_deeper = 0.0;
         p.terms.elbow_deeper = 0.0;
+        p.terms.orientation = Terms::PAPER_ORIENTATION;
         p.proportion_bounds = false;
         p.proportion_prior = None;
         p.exact_bone_lengths = false;

@@ -101,7 +101,10 @@ fn swapped_labels_are_undone_and_flagged() {
     }
     let with_swaps = mean_mpjpe(&out, &truth, &|_| false);
     assert!((with_swaps - base).abs() < 1.0, "{with_swaps:.1} mm against {base:.1} mm clean");
-    // Without the correction the swaps cost accuracy: the check is worth having.
+    // Without the correction the swaps cost accuracy: the check is worth having
+    // (with the orientation weight at 0.1 the solve itself undoes some of the
+    // swapped hips: 93.3 against 73.5 mm, where it was more than 20 mm worse
+    // at 0.03).
     let mut lifter = Lifter::new(
         camera(),
         synthetic::LENGTHS_M,
@@ -110,7 +113,7 @@ fn swapped_labels_are_undone_and_flagged() {
     .unwrap();
     let raw: Vec<Frame> = inputs.iter().map(|f| lifter.lift(f).unwrap()).collect();
     let uncorrected = mean_mpjpe(&raw, &truth, &|_| false);
-    assert!(uncorrected > base + 20.0, "{uncorrected:.1} mm against {base:.1} mm");
+    assert!(uncorrected > base + 10.0, "{uncorrected:.1} mm against {base:.1} mm");
 }
 
 #[test]
