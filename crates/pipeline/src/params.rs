@@ -334,7 +334,11 @@ impl Params {
     }
 
     /// These parameters with every rule beyond the paper switched off (see
-    /// [`Params::paper`]); the rest, the paper's terms and corrections, as they are.
+    /// [`Params::paper`]) and the orientation weight back at
+    /// [`Terms::PAPER_ORIENTATION`], the one chosen for the paper's terms alone
+    /// (so the ablation's paper steps end at `--mode paper`, and its
+    /// `+orientation` step restores this weight); the rest, the paper's terms
+    /// and corrections, as they are.
     pub fn without_extensions(&self) -> Self {
         let mut p = self.clone();
         p.corrections.head_front = false;
