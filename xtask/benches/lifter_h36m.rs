@@ -14,7 +14,8 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use eval::h36m::Dataset;
 use pipeline::{
-    Lifter, Params, bone_lengths, lift_clip, recover_proportions, spine_length_at_depth,
+    Lifter, Params, bone_lengths, lift_clip, reach_thighs, recover_proportions,
+    spine_length_at_depth,
 };
 use skeleton::{HeadPoint, Layout, Pose2, RawKeypoint};
 
@@ -88,12 +89,15 @@ fn lifter(c: &mut Criterion) {
                 }
             })
         });
-        // The whole-clip mode: both directions (`lift_clip`), frames per second of
-        // the clip, so each frame is lifted twice: on one thread, and with its
-        // two passes on two.
+        // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
+        // forward pass, `reach_thighs`), then both directions (`lift_clip`);
+        // frames per second of the clip, so each frame is lifted three times:
+        // on one thread, and with the two passes of `lift_clip` on two.
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let clip =
-            || black_box(lift_clip(camera, &lengths, &params, frames, *fps, &|| {}).unwrap());
+        let clip = || {
+            let lengths = reach_thighs(camera, &lengths, &params, frames, *fps).unwrap();
+            black_box(lift_clip(camera, &lengths, &params, frames, *fps, &|| {}).unwrap())
+        };
         group.bench_function(format!("{name}_clip"), |b| b.iter(|| one.install(clip)));
         group.bench_function(format!("{name}_clip_two_threads"), |b| b.iter(clip));
     }

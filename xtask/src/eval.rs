@@ -568,26 +568,34 @@ enum Pass {
     Parallel,
 }
 
+/// Lifts one view with bone lengths `lengths` and returns its frames, the
+/// seconds it took and the lengths it was lifted with: those of the clip's
+/// thighs' reach (`pipeline::reach_thighs`, timed with the lift) unless a
+/// diagnostic gives the start or the depth.
 fn lift_view(
     view: &View,
     lengths: [f64; 14],
     params: &Params,
     gt_init: bool,
     oracle_depth: bool,
-) -> Result<(Vec<pipeline::Frame>, f64), String> {
+) -> Result<(Vec<pipeline::Frame>, f64, [f64; 14]), String> {
     let t = std::time::Instant::now();
-    if oracle_depth || !gt_init {
+    if !gt_init && !oracle_depth {
         let inputs = view.inputs(params);
-        let out = if oracle_depth {
-            // Diagnostic: the true depth of each frame's Waist, at the scale at
-            // which the recovered spine is the true first frame's.
-            let k = lengths[0] / (view.truth[0][1] - view.truth[0][0]).norm();
-            let depths: Vec<f64> = view.truth.iter().map(|t| k * t[0].z).collect();
-            pipeline::lift_clip_at(&view.camera, &lengths, params, inputs, Some(&depths), &|| {})
-        } else {
-            pipeline::lift_clip(&view.camera, &lengths, params, inputs, view.fps, &|| {})
-        };
-        return Ok((out.map_err(|e| e.to_string())?, t.elapsed().as_secs_f64()));
+        let lengths = pipeline::reach_thighs(&view.camera, &lengths, params, inputs, view.fps)
+            .map_err(|e| e.to_string())?;
+        let out = pipeline::lift_clip(&view.camera, &lengths, params, inputs, view.fps, &|| {});
+        return Ok((out.map_err(|e| e.to_string())?, t.elapsed().as_secs_f64(), lengths));
+    }
+    if oracle_depth {
+        let inputs = view.inputs(params);
+        // Diagnostic: the true depth of each frame's Waist, at the scale at
+        // which the recovered spine is the true first frame's.
+        let k = lengths[0] / (view.truth[0][1] - view.truth[0][0]).norm();
+        let depths: Vec<f64> = view.truth.iter().map(|t| k * t[0].z).collect();
+        let out =
+            pipeline::lift_clip_at(&view.camera, &lengths, params, inputs, Some(&depths), &|| {});
+        return Ok((out.map_err(|e| e.to_string())?, t.elapsed().as_secs_f64(), lengths));
     }
     // Diagnostic: one forward pass from the true first pose at the supposed scale.
     let mut lifter =
@@ -602,7 +610,7 @@ fn lift_view(
         .map(|f| lifter.lift(f))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    Ok((out, t.elapsed().as_secs_f64()))
+    Ok((out, t.elapsed().as_secs_f64(), lengths))
 }
 
 /// One evaluation of `params` over every loaded view.
@@ -705,14 +713,14 @@ fn evaluate(
             bar.inc(1);
             r
         };
-        let lifted: Vec<(Vec<pipeline::Frame>, f64)> = match pass {
+        let lifted: Vec<(Vec<pipeline::Frame>, f64, [f64; 14])> = match pass {
             Pass::Timed => s.views.iter().zip(&lengths).map(job).collect::<Result<_, _>>()?,
             Pass::Parallel => {
                 s.views.par_iter().zip(&lengths).map(job).collect::<Result<_, _>>()?
             }
         };
-        sc.lengths.extend_from_slice(&lengths);
-        for ((view, (out, seconds)), lengths) in s.views.iter().zip(&lifted).zip(&lengths) {
+        for (view, (out, seconds, lengths)) in s.views.iter().zip(&lifted) {
+            sc.lengths.push(*lengths);
             sc.lift_seconds += seconds;
             let mut out = finish_view(&mut sc, view, out, lengths, params, o);
             let mut lengths = *lengths;
@@ -1012,7 +1020,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 13] = [
+    let beyond: [(&'static str, TakeFromBase); 14] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1030,6 +1038,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
             p.depth_quantile = b.depth_quantile;
             p.depth_smoothing_s = b.depth_smoothing_s;
         }),
+        ("+thighs", |p, b| p.thigh_reach_quantile = b.thigh_reach_quantile),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1274,7 +1283,8 @@ mod tests {
                 "+smooth",
                 "+smooth 2D",
                 "+backward",
-                "+depth"
+                "+depth",
+                "+thighs"
             ]
         );
         // The paper's steps end at the paper's mode.

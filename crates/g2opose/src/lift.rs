@@ -359,7 +359,7 @@ pub(crate) fn lift(
         options.proportions,
         &mut |n| notes.push(n),
     )?;
-    let lengths = bone_lengths(&proportions, spine);
+    let mut lengths = bone_lengths(&proportions, spine);
     let new_lifter = |lengths| {
         Lifter::new(pinhole, lengths, params.clone())
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))
@@ -408,6 +408,9 @@ pub(crate) fn lift(
                 bar.set_position(n);
             }
         };
+        // The thighs long enough for this clip (Params::thigh_reach_quantile).
+        lengths = pipeline::reach_thighs(&pinhole, &lengths, params, &frames, fps)
+            .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
         out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, fps, &tick)
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
     }

@@ -1,5 +1,6 @@
 //! Whole clips: one lifter forward and, with [`Params::both_directions`], one
-//! backward, combined frame by frame; many independent clips in parallel.
+//! backward, combined frame by frame; many independent clips in parallel;
+//! the thighs lengthened to reach their knees over a clip ([`reach_thighs`]).
 
 use camera::Camera;
 use rayon::prelude::*;
@@ -43,7 +44,9 @@ pub const AGREE_M: f64 = 0.01;
 /// but `reinitialized` and `jump`, which say where the input itself breaks, are
 /// the forward pass's. A frame that only one pass could solve keeps that pass's
 /// pose. `progress` is called once per frame lifted, by either pass, from
-/// either thread.
+/// either thread. It lifts with `lengths_m` as given: [`reach_thighs`] first
+/// gives the lengths that [`Params::thigh_reach_quantile`] asks for, as
+/// `g2opose lift` and `cargo xtask eval` do.
 ///
 /// # Errors
 ///
@@ -63,6 +66,66 @@ pub fn lift_clip(
     };
     lift_clip_at(camera, lengths_m, params, frames, depths.as_deref(), progress)
 }
+
+/// The bone lengths `lengths_m` with both thighs raised for this clip
+/// ([`Params::thigh_reach_quantile`]; unchanged when that is `None`).
+///
+/// The clip is lifted once forward, as [`lift_clip`] would lift it but
+/// without its backward pass. In each lifted frame the gap between the hip and
+/// the knee's camera ray is the shortest the thigh can be and still put the
+/// knee on its ray; each thigh's ratio of that gap to its length is taken at
+/// the quantile over the frames, the two thighs' ratios are averaged (the
+/// skeleton is symmetric), and both thighs are lengthened by it when it is
+/// above 1. They are never shortened: a gap only bounds a bone from below.
+/// A clip with fewer than [`MIN_REACH_FRAMES`] frames that show a hip and its
+/// knee keeps its lengths.
+///
+/// # Errors
+///
+/// A lifter's error ([`Lifter::new`], [`Lifter::lift`]).
+pub fn reach_thighs(
+    camera: &Camera,
+    lengths_m: &[f64; NUM_BONES],
+    params: &Params,
+    frames: &[Pose2],
+    fps: f64,
+) -> Result<[f64; NUM_BONES], Error> {
+    let Some(q) = params.thigh_reach_quantile else { return Ok(*lengths_m) };
+    let once = Params { both_directions: false, thigh_reach_quantile: None, ..params.clone() };
+    let out = lift_clip(camera, lengths_m, &once, frames, fps, &|| {})?;
+    let thighs = [Joint::LeftKnee, Joint::RightKnee];
+    let mut ratios: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for (f, p2) in out.iter().zip(frames) {
+        let Some(pose) = f.pose.as_ref().filter(|_| f.diagnostics.solved) else { continue };
+        for (knee, ratios) in thighs.iter().zip(&mut ratios) {
+            let (Some(hip), Some(bone)) = (knee.parent(), knee.bone()) else { continue };
+            let Some(ray) = p2.get(*knee).and_then(|k| camera.back_project(&k.pixel()).ok()) else {
+                continue;
+            };
+            let h = pose.get(hip).coords;
+            let gap = (h - ray.direction.into_inner() * h.dot(&ray.direction)).norm();
+            let r = gap / lengths_m[bone.index()];
+            if r.is_finite() {
+                ratios.push(r);
+            }
+        }
+    }
+    if ratios.iter().any(|r| r.len() < MIN_REACH_FRAMES) {
+        return Ok(*lengths_m);
+    }
+    let [left, right] = ratios.map(|mut r| crate::proportions::quantile_of(&mut r, q));
+    let (Some(left), Some(right)) = (left, right) else { return Ok(*lengths_m) };
+    let k = (0.5 * (left + right)).max(1.0);
+    let mut out = *lengths_m;
+    for b in thighs.iter().filter_map(|j| j.bone()) {
+        out[b.index()] *= k;
+    }
+    Ok(out)
+}
+
+/// The fewest frames showing a hip and its knee from which [`reach_thighs`]
+/// lengthens the thighs.
+pub const MIN_REACH_FRAMES: usize = 10;
 
 /// [`lift_clip`] with the Waist of each frame held at `depths_m[i]`
 /// ([`Lifter::set_depth`]; one per frame) instead of a depth track or the

@@ -25,7 +25,10 @@
 //! ```
 #![warn(clippy::print_stdout, clippy::print_stderr, clippy::unwrap_used)]
 
-pub use crate::batch::{AGREE_M, HIP_TOLERANCE_M, lift_clip, lift_clip_at, lift_sequences};
+pub use crate::batch::{
+    AGREE_M, HIP_TOLERANCE_M, MIN_REACH_FRAMES, lift_clip, lift_clip_at, lift_sequences,
+    reach_thighs,
+};
 pub use crate::error::Error;
 pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, StageReport};
 pub use crate::observe::observe;

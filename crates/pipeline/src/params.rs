@@ -57,6 +57,16 @@ pub struct Params {
     /// Step 1. `cargo xtask eval` gives each subject the mean of the other
     /// subjects' true proportions. Default: `None`.
     pub proportion_prior: Option<[f64; skeleton::NUM_BONES]>,
+    /// Before a whole clip is lifted ([`crate::reach_thighs`]): lift it once
+    /// forward, and raise both thighs so that, in this quantile of the frames,
+    /// the lifted hip lies within the thigh's length of the knee's camera ray.
+    /// Step 1 sees a thigh side-on less often than the spine it is measured
+    /// against, so its thighs come out short; a short thigh cannot reach the
+    /// knee's ray where the leg stands square to it, and on Human3.6M it was
+    /// the bone whose length mattered most (the true thighs alone: 77.2 ->
+    /// 67.2 mm; docs/pipeline.md). Only the thighs: raising every bone this
+    /// way measured worse. Not in the paper; `None` is off. Default: 0.99.
+    pub thigh_reach_quantile: Option<f64>,
     /// Raise limb proportions to anthropometric lower bounds (Winter's segment
     /// lengths with a margin; not in the paper): a clip that never shows a limb
     /// side-on foreshortens it in every frame (docs/pipeline.md). Default: on.
@@ -258,6 +268,7 @@ impl Default for Params {
             symmetric_proportions: true,
             proportion_bounds: true,
             proportion_prior: None,
+            thigh_reach_quantile: Some(0.99),
             exact_bone_lengths: true,
             clip_smoothing_s: 0.2,
             keypoint_smoothing_s: 0.1,
@@ -325,7 +336,8 @@ impl Params {
     /// the defaults with every rule beyond the paper switched off (the Head,
     /// ankle and wrist rules, the knee and elbow terms and the orientation
     /// weight chosen with them, the anthropometric bounds, exact bone
-    /// lengths, whole-clip smoothing, the backward pass, the depth track), so
+    /// lengths, the thighs' reach, whole-clip smoothing, the backward pass, the
+    /// depth track), so
     /// the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
@@ -349,6 +361,7 @@ impl Params {
         p.terms.orientation = Terms::PAPER_ORIENTATION;
         p.proportion_bounds = false;
         p.proportion_prior = None;
+        p.thigh_reach_quantile = None;
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
         p.keypoint_smoothing_s = 0.0;
@@ -358,10 +371,12 @@ impl Params {
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// four whole-clip ones (the two smoothings, the backward pass and the
-    /// depth track), which need the frames after the one they shape.
+    /// five whole-clip ones (the two smoothings, the backward pass, the depth
+    /// track and the thighs' reach), which need the frames after the one they
+    /// shape.
     pub fn streaming() -> Self {
         Self {
+            thigh_reach_quantile: None,
             clip_smoothing_s: 0.0,
             keypoint_smoothing_s: 0.0,
             both_directions: false,
@@ -403,6 +418,11 @@ impl Params {
             && !(0.0..=1.0).contains(&q)
         {
             return bad("spine_quantile", "must be between 0 and 1");
+        }
+        if let Some(q) = self.thigh_reach_quantile
+            && !(q > 0.0 && q <= 1.0)
+        {
+            return bad("thigh_reach_quantile", "must be above 0 and at most 1");
         }
         if let Some(prior) = &self.proportion_prior
             && !prior.iter().all(|p| p.is_finite() && *p > 0.0)

@@ -377,3 +377,83 @@ fn the_elbow_term_puts_more_elbows_on_their_true_depth_side() {
     let off = wrong_side(1.5, elbows, |p| p.terms.elbow_deeper = 0.0);
     assert!(on < off, "elbows on the wrong side: {on:.3} with the term, {off:.3} without");
 }
+
+/// The thigh bones' indices.
+fn thighs() -> [usize; 2] {
+    [Joint::LeftKnee, Joint::RightKnee].map(|j| j.bone().unwrap().index())
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 6,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2026),
+        ..proptest::prelude::ProptestConfig::default()
+    })]
+
+    /// Thighs too short for the clip come back longer, thighs long enough are
+    /// left alone, and no other bone moves.
+    #[test]
+    fn the_thighs_reach_their_knees(short in 0.75f64..0.95, long in 1.0f64..1.3) {
+        let (_, inputs) = frames(300);
+        let params = Params::default();
+        for (k, want) in [(short, None), (long, Some(long))] {
+            let mut lengths = synthetic::LENGTHS_M;
+            for t in thighs() {
+                lengths[t] *= k;
+            }
+            let got = pipeline::reach_thighs(&camera(), &lengths, &params, &inputs, synthetic::FPS)
+                .unwrap();
+            for i in 0..lengths.len() {
+                if !thighs().contains(&i) {
+                    proptest::prop_assert_eq!(got[i], lengths[i]);
+                }
+            }
+            for t in thighs() {
+                let ratio = got[t] / synthetic::LENGTHS_M[t];
+                match want {
+                    // Raised, by what the clip's depth track leaves the knee
+                    // short of its ray (on this walk 3 % of the truth, at any
+                    // shortfall from 5 to 25 %: the track already puts the
+                    // person where the bones about reach), never past the truth.
+                    None => proptest::prop_assert!(
+                        ratio > short + 0.02 && ratio < 1.0,
+                        "thigh at {short:.3} of its length came back at {ratio:.3}"
+                    ),
+                    // Long enough: unchanged, never shortened.
+                    Some(long) => proptest::prop_assert!(
+                        (ratio - long).abs() < 1e-12,
+                        "thigh at {long:.3} of its length came back at {ratio:.3}"
+                    ),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_thighs_stay_without_the_rule_or_without_knees() {
+    let (_, inputs) = frames(100);
+    let mut lengths = synthetic::LENGTHS_M;
+    for t in thighs() {
+        lengths[t] *= 0.8;
+    }
+    let off = Params { thigh_reach_quantile: None, ..Params::default() };
+    let got = pipeline::reach_thighs(&camera(), &lengths, &off, &inputs, synthetic::FPS).unwrap();
+    assert_eq!(got, lengths);
+    assert_eq!(Params::paper().thigh_reach_quantile, None);
+    assert_eq!(Params::streaming().thigh_reach_quantile, None);
+    // Knees in fewer than MIN_REACH_FRAMES frames: nothing to measure.
+    let mut kneeless = inputs.clone();
+    for f in &mut kneeless[pipeline::MIN_REACH_FRAMES - 1..] {
+        f.joints[Joint::LeftKnee.index()] = None;
+    }
+    let got =
+        pipeline::reach_thighs(&camera(), &lengths, &Params::default(), &kneeless, synthetic::FPS)
+            .unwrap();
+    assert_eq!(got, lengths);
+    // A quantile outside (0, 1] is refused by the lifter's parameter check.
+    for q in [0.0, 1.5, f64::NAN] {
+        let bad = Params { thigh_reach_quantile: Some(q), ..Params::default() };
+        assert!(bad.validate().is_err(), "quantile {q} accepted");
+    }
+}
