@@ -77,8 +77,8 @@ pub fn lift_clip(
 /// the quantile over the frames, the two thighs' ratios are averaged (the
 /// skeleton is symmetric), and both thighs are lengthened by it when it is
 /// above 1. They are never shortened: a gap only bounds a bone from below.
-/// A clip with fewer than [`MIN_REACH_FRAMES`] frames that show a hip and its
-/// knee keeps its lengths.
+/// A clip with fewer than [`MIN_REACH_FRAMES`] solved frames that show a knee
+/// keeps its lengths (the hip is the lifted one, detected or not).
 ///
 /// # Errors
 ///
@@ -123,7 +123,7 @@ pub fn reach_thighs(
     Ok(out)
 }
 
-/// The fewest frames showing a hip and its knee from which [`reach_thighs`]
+/// The fewest solved frames showing a knee from which [`reach_thighs`]
 /// lengthens the thighs.
 pub const MIN_REACH_FRAMES: usize = 10;
 
