@@ -435,7 +435,9 @@ pub(crate) struct Scores {
     pub(crate) actions: Vec<String>,
     pub(crate) lifted_frames: usize,
     pub(crate) lift_seconds: f64,
-    /// The bone lengths each view was lifted with, in load order.
+    /// Step 1's bone lengths of each view, in load order: what `lift_view`
+    /// starts from, so that the all-cores pass repeats the timed one's work
+    /// (the thighs' reach included).
     pub(crate) lengths: Vec<[f64; 14]>,
     pub(crate) reinitialized: usize,
     pub(crate) gaps: usize,
@@ -719,8 +721,8 @@ fn evaluate(
                 s.views.par_iter().zip(&lengths).map(job).collect::<Result<_, _>>()?
             }
         };
+        sc.lengths.extend_from_slice(&lengths);
         for (view, (out, seconds, lengths)) in s.views.iter().zip(&lifted) {
-            sc.lengths.push(*lengths);
             sc.lift_seconds += seconds;
             let mut out = finish_view(&mut sc, view, out, lengths, params, o);
             let mut lengths = *lengths;

@@ -62,10 +62,11 @@ pub struct Params {
     /// the lifted hip lies within the thigh's length of the knee's camera ray.
     /// Step 1 sees a thigh side-on less often than the spine it is measured
     /// against, so its thighs come out short; a short thigh cannot reach the
-    /// knee's ray where the leg stands square to it, and on Human3.6M it was
-    /// the bone whose length mattered most (the true thighs alone: 77.2 ->
-    /// 67.2 mm; docs/pipeline.md). Only the thighs: raising every bone this
-    /// way measured worse. Not in the paper; `None` is off. Default: 0.99.
+    /// knee's ray where the leg stands square to it, and on Human3.6M the
+    /// legs were the bones whose lengths mattered most (their true proportions
+    /// alone: 77.2 -> 67.6 mm; docs/pipeline.md). Only the thighs: raising
+    /// every bone this way measured worse. Not in the paper; `None` is off.
+    /// Default: 0.99.
     pub thigh_reach_quantile: Option<f64>,
     /// Raise limb proportions to anthropometric lower bounds (Winter's segment
     /// lengths with a margin; not in the paper): a clip that never shows a limb
