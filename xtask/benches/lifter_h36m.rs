@@ -90,14 +90,18 @@ fn lifter(c: &mut Criterion) {
             })
         });
         // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
-        // forward pass, `reach_thighs`), then both directions (`lift_clip`);
-        // frames per second of the clip, so each frame is lifted three times:
-        // on one thread, and with the two passes of `lift_clip` on two.
+        // forward pass of the legs, `reach_thighs`), then both directions
+        // (`lift_clip`); frames per second of the clip: on one thread, and with
+        // the two passes of `lift_clip` on two.
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let clip = || {
             let lengths = reach_thighs(camera, &lengths, &params, frames, *fps).unwrap();
             black_box(lift_clip(camera, &lengths, &params, frames, *fps, &|| {}).unwrap())
         };
+        // The reach alone: one forward pass of the legs.
+        group.bench_function(format!("{name}_reach"), |b| {
+            b.iter(|| black_box(reach_thighs(camera, &lengths, &params, frames, *fps).unwrap()))
+        });
         group.bench_function(format!("{name}_clip"), |b| b.iter(|| one.install(clip)));
         group.bench_function(format!("{name}_clip_two_threads"), |b| b.iter(clip));
     }

@@ -70,8 +70,10 @@ pub fn lift_clip(
 /// The bone lengths `lengths_m` with both thighs raised for this clip
 /// ([`Params::thigh_reach_quantile`]; unchanged when that is `None`).
 ///
-/// The clip is lifted once forward, as [`lift_clip`] would lift it but
-/// without its backward pass. In each lifted frame the gap between the hip and
+/// The clip's legs are lifted once forward, as [`lift_clip`] would lift them
+/// but without its backward pass and without the upper body (about half a
+/// pass; the legs as a full lift's but for what the leg rule takes from the
+/// unsolved Neck). In each lifted frame the gap between the hip and
 /// the knee's camera ray is the shortest the thigh can be and still put the
 /// knee on its ray; each thigh's ratio of that gap to its length is taken at
 /// the quantile over the frames, the two thighs' ratios are averaged (the
@@ -92,7 +94,19 @@ pub fn reach_thighs(
 ) -> Result<[f64; NUM_BONES], Error> {
     let Some(q) = params.thigh_reach_quantile else { return Ok(*lengths_m) };
     let once = Params { both_directions: false, thigh_reach_quantile: None, ..params.clone() };
-    let out = lift_clip(camera, lengths_m, &once, frames, fps, &|| {})?;
+    let depths = if once.tracks_depth() {
+        crate::scene::depth_track(frames, camera, lengths_m, &once, fps)
+    } else {
+        None
+    };
+    let mut lifter = Lifter::new(*camera, *lengths_m, once)?.legs_only();
+    let mut out = Vec::with_capacity(frames.len());
+    for (i, frame) in frames.iter().enumerate() {
+        if let Some(d) = &depths {
+            lifter.set_depth(d[i]);
+        }
+        out.push(lifter.lift(frame)?);
+    }
     let thighs = [Joint::LeftKnee, Joint::RightKnee];
     let mut ratios: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for (f, p2) in out.iter().zip(frames) {

@@ -175,6 +175,11 @@ impl Edge for DepthPrior {
     }
 }
 
+/// Every coordinate of `p` is finite.
+fn finite(p: &Point3<f64>) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
+}
+
 /// The `S2` of the depth-order terms with `beta` per metre from the parameters.
 fn depth_order_loss(p: &Params) -> constraints::Softplus {
     constraints::Softplus::Falling { gamma: 100.0, beta: p.terms.depth_order_beta_per_m }
@@ -269,6 +274,9 @@ pub struct Lifter {
     /// Per chain (arms, legs), frames in a row whose labels were swapped back.
     swap_runs: [u32; 2],
     solver: graphopt::Params,
+    /// Only Steps 4-5: the upper body is neither corrected nor solved, and a
+    /// frame's reprojection counts the leg joints ([`Lifter::legs_only`]).
+    legs_only: bool,
 }
 
 impl Lifter {
@@ -313,7 +321,21 @@ impl Lifter {
             before_input: None,
             swap_runs: [0; 2],
             solver,
+            legs_only: false,
         })
+    }
+
+    /// This lifter solving only the legs (the Waist, hips, knees and ankles)
+    /// of each frame, as a full lifter would, the upper body left where it was
+    /// initialized: for a pass that needs only the legs, at about half the
+    /// cost ([`crate::reach_thighs`]). The legs are a full lifter's but for
+    /// two things that look past them: the leg rule's body front (Step 4) takes
+    /// a Neck that was never solved, and a retry
+    /// ([`Params::retry_reprojection_px`]) is judged on the leg joints alone;
+    /// the warm starts carry the differences on.
+    pub(crate) fn legs_only(mut self) -> Self {
+        self.legs_only = true;
+        self
     }
 
     /// Starts the next frame from `pose` instead of the previous result (or,
@@ -695,6 +717,14 @@ impl Lifter {
         }
         // Step 5: solve the legs.
         let legs = Self::solve(&mut self.legs, &mut pose, frame, r, &self.solver, self.depth_m)?;
+        if self.legs_only {
+            if LEG_JOINTS.iter().any(|&j| !finite(&pose.get(j))) {
+                return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
+            }
+            let reprojection_px = self.reprojection_px(frame, &pose, &LEG_JOINTS);
+            let upper = StageReport::default();
+            return Ok((pose, Solved { corrections, legs, upper, reprojection_px }));
+        }
         // Step 6: neck and arms.
         let c = &self.params.corrections;
         if c.neck {
@@ -710,18 +740,17 @@ impl Lifter {
         }
         // Step 7: solve the upper body with the hips fixed.
         let upper = Self::solve(&mut self.upper, &mut pose, frame, r, &self.solver, self.depth_m)?;
-        if pose.positions_m.iter().any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
-        {
+        if !pose.positions_m.iter().all(finite) {
             return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
         }
-        let reprojection_px = self.reprojection_px(frame, &pose);
+        let reprojection_px = self.reprojection_px(frame, &pose, &Joint::ALL);
         Ok((pose, Solved { corrections, legs, upper, reprojection_px }))
     }
 
-    /// RMS pixel distance between the detected joints and the pose's projection.
-    fn reprojection_px(&self, frame: &Pose2, pose: &Pose3) -> f64 {
+    /// RMS pixel distance between the detected `joints` and the pose's projection.
+    fn reprojection_px(&self, frame: &Pose2, pose: &Pose3, joints: &[Joint]) -> f64 {
         let (mut sum, mut n) = (0.0, 0usize);
-        for j in Joint::ALL {
+        for &j in joints {
             if let Some(k) = frame.get(j) {
                 let e = self
                     .camera
@@ -848,5 +877,58 @@ impl Lifter {
             p[j.index()] = ray.at(t);
         }
         Pose3 { positions_m: p }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use camera::{Camera, Intrinsics};
+
+    use super::*;
+
+    /// Lifts the synthetic walk with a full and a legs-only lifter: per frame,
+    /// the largest distance between the two's leg joints, and whether the
+    /// legs-only lifter's reports are a legs-only solve's.
+    fn legs_apart(params: Params) -> Vec<f64> {
+        let camera =
+            Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap());
+        let lengths = crate::synthetic::LENGTHS_M;
+        let mut full = Lifter::new(camera, lengths, params.clone()).unwrap();
+        let mut legs = Lifter::new(camera, lengths, params).unwrap().legs_only();
+        crate::synthetic::motion(200, 5.0)
+            .iter()
+            .map(|pose| {
+                let frame = crate::observe(&camera, &pose.positions_m);
+                let (a, b) = (full.lift(&frame).unwrap(), legs.lift(&frame).unwrap());
+                let (Some(pa), Some(pb)) = (a.pose, b.pose) else { panic!("a gap in the walk") };
+                assert!(a.diagnostics.upper.iterations > 0);
+                assert_eq!(b.diagnostics.upper, StageReport::default());
+                LEG_JOINTS.iter().map(|&j| (pa.get(j) - pb.get(j)).norm()).fold(0.0, f64::max)
+            })
+            .collect()
+    }
+
+    /// Without the two things that look past the legs (the leg rule's body
+    /// front, which takes the Neck from the previous frame, and the retry,
+    /// judged on other joints), a legs-only lifter lifts exactly a full
+    /// lifter's legs, and does not solve the upper body.
+    #[test]
+    fn legs_only_lifts_the_same_legs() {
+        let mut params = Params { retry_reprojection_px: None, ..Params::default() };
+        params.corrections.legs = false;
+        let apart = legs_apart(params);
+        assert!(apart.iter().all(|&d| d == 0.0), "legs apart by up to {:?} m", apart);
+    }
+
+    /// With the defaults the leg rule sees a Neck that was never solved, and
+    /// the warm starts carry each small difference on: on this walk the legs
+    /// agree to 0.01 mm in half the frames and to 9 mm in 95 %.
+    #[test]
+    fn legs_only_lifts_about_the_same_legs_by_default() {
+        let mut apart = legs_apart(Params::default());
+        let n = apart.len();
+        apart.sort_by(f64::total_cmp);
+        assert!(apart[n / 2] < 1e-4, "{:?}", &apart[n / 2..]);
+        assert!(apart[n * 95 / 100] < 0.02, "{:?}", &apart[n * 9 / 10..]);
     }
 }

@@ -57,8 +57,8 @@ pub struct Params {
     /// Step 1. `cargo xtask eval` gives each subject the mean of the other
     /// subjects' true proportions. Default: `None`.
     pub proportion_prior: Option<[f64; skeleton::NUM_BONES]>,
-    /// Before a whole clip is lifted ([`crate::reach_thighs`]): lift it once
-    /// forward, and raise both thighs so that, in this quantile of the frames,
+    /// Before a whole clip is lifted ([`crate::reach_thighs`]): lift its legs
+    /// once forward, and raise both thighs so that, in this quantile of the frames,
     /// the lifted hip lies within the thigh's length of the knee's camera ray.
     /// Step 1 sees a thigh side-on less often than the spine it is measured
     /// against, so its thighs come out short; a short thigh cannot reach the
