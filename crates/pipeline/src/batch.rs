@@ -46,7 +46,7 @@ pub const AGREE_M: f64 = 0.01;
 /// pose. `progress` is called once per frame lifted, by either pass, from
 /// either thread. It lifts with `lengths_m` as given: [`reach_thighs`] first
 /// gives the lengths that [`Params::thigh_reach_quantile`] asks for, as
-/// `g2opose lift` and `cargo xtask eval` do.
+/// `g2opose lift`, `cargo xtask eval` and [`lift_sequences`] do.
 ///
 /// # Errors
 ///
@@ -236,9 +236,15 @@ fn hips_apart(a: &Pose3, b: &Pose3) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Lifts independent clips (each a person seen by `camera`, with bone lengths
-/// `lengths_m`, at `fps`) in parallel across the cores, each with [`lift_clip`]; the output
-/// is in input order and the same as lifting them one by one.
+/// A clip's lifted frames and the bone lengths they were lifted with
+/// ([`lift_sequences`]).
+pub type LiftedClip = (Vec<Frame>, [f64; NUM_BONES]);
+
+/// Lifts independent clips (each a person seen by `camera`, with Step 1's bone
+/// lengths `lengths_m`, at `fps`) in parallel across the cores, each as
+/// `g2opose lift` lifts one: [`reach_thighs`], then [`lift_clip`] with the
+/// lengths it gives. The output is in input order, each clip's frames with the
+/// lengths they were lifted with, and the same as lifting the clips one by one.
 ///
 /// # Errors
 ///
@@ -249,9 +255,12 @@ pub fn lift_sequences(
     params: &Params,
     sequences: &[Vec<Pose2>],
     fps: f64,
-) -> Result<Vec<Vec<Frame>>, Error> {
+) -> Result<Vec<LiftedClip>, Error> {
     sequences
         .par_iter()
-        .map(|frames| lift_clip(camera, lengths_m, params, frames, fps, &|| {}))
+        .map(|frames| {
+            let lengths = reach_thighs(camera, lengths_m, params, frames, fps)?;
+            Ok((lift_clip(camera, &lengths, params, frames, fps, &|| {})?, lengths))
+        })
         .collect()
 }

@@ -5,7 +5,8 @@
 //! and lengths at a supposed depth ([`spine_length_at_depth`], [`bone_lengths`]);
 //! a [`Lifter`] is then built once per person and camera and takes one 2D frame
 //! at a time ([`Lifter::lift`]), returning the 3D pose and [`Diagnostics`].
-//! [`lift_sequences`] lifts independent sequences in parallel. Every parameter is
+//! [`lift_clip`] lifts a whole clip (after [`reach_thighs`]), [`lift_sequences`]
+//! many independent clips in parallel, each with its own reach. Every parameter is
 //! in [`Params`], with the paper's defaults, loadable from RON.
 //! [`synthetic`] animates a skeleton for tests, benchmarks and the demo.
 //!
@@ -26,8 +27,8 @@
 #![warn(clippy::print_stdout, clippy::print_stderr, clippy::unwrap_used)]
 
 pub use crate::batch::{
-    AGREE_M, HIP_TOLERANCE_M, MIN_REACH_FRAMES, lift_clip, lift_clip_at, lift_sequences,
-    reach_thighs,
+    AGREE_M, HIP_TOLERANCE_M, LiftedClip, MIN_REACH_FRAMES, lift_clip, lift_clip_at,
+    lift_sequences, reach_thighs,
 };
 pub use crate::error::Error;
 pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, StageReport};

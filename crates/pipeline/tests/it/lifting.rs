@@ -61,19 +61,29 @@ fn lifting_is_deterministic() {
     assert_eq!(run(), run());
 }
 
+/// Many clips at once are each lifted as one clip is: its own thighs' reach,
+/// then the whole clip.
 #[test]
 fn the_batch_helper_equals_one_by_one() {
     let (_, inputs) = frames(120);
     let sequences = vec![inputs[..60].to_vec(), inputs[60..].to_vec(), inputs[30..90].to_vec()];
     let params = Params::default();
-    let batch =
-        lift_sequences(&camera(), &synthetic::LENGTHS_M, &params, &sequences, synthetic::FPS)
-            .unwrap();
-    for (seq, out) in sequences.iter().zip(&batch) {
-        let one = lift_clip(&camera(), &synthetic::LENGTHS_M, &params, seq, synthetic::FPS, &|| {})
-            .unwrap();
+    // Short thighs, so that the reach has work to do.
+    let mut lengths = synthetic::LENGTHS_M;
+    for t in thighs() {
+        lengths[t] *= 0.85;
+    }
+    let batch = lift_sequences(&camera(), &lengths, &params, &sequences, synthetic::FPS).unwrap();
+    let mut reached = 0;
+    for (seq, (out, got)) in sequences.iter().zip(&batch) {
+        let want =
+            pipeline::reach_thighs(&camera(), &lengths, &params, seq, synthetic::FPS).unwrap();
+        assert_eq!(&want, got);
+        reached += usize::from(thighs().iter().all(|&t| got[t] > lengths[t]));
+        let one = lift_clip(&camera(), &want, &params, seq, synthetic::FPS, &|| {}).unwrap();
         assert_eq!(&one, out);
     }
+    assert_eq!(reached, sequences.len(), "every clip's thighs were lengthened");
 }
 
 /// Lifts `inputs` one frame at a time, in the given order.
