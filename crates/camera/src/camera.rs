@@ -150,6 +150,13 @@ impl Ray {
         Point3::from(self.direction.into_inner() * t)
     }
 
+    /// The distance from `point` to the ray's line: the shortest bone from
+    /// `point` that can end on the ray (`|p - (u.p) u|`).
+    pub fn distance_to(&self, point: &Point3<f64>) -> f64 {
+        let p = point.coords;
+        (p - self.direction.into_inner() * p.dot(&self.direction)).norm()
+    }
+
     /// Where the ray meets the sphere of `radius` around `center`: the distances
     /// `t` along the ray of its intersections in front of the camera, nearest
     /// first. `t = u.c +- sqrt((u.c)^2 - |c|^2 + radius^2)`.

@@ -116,9 +116,7 @@ pub fn reach_thighs(
             let Some(ray) = p2.get(*knee).and_then(|k| camera.back_project(&k.pixel()).ok()) else {
                 continue;
             };
-            let h = pose.get(hip).coords;
-            let gap = (h - ray.direction.into_inner() * h.dot(&ray.direction)).norm();
-            let r = gap / lengths_m[bone.index()];
+            let r = ray.distance_to(&pose.get(hip)) / lengths_m[bone.index()];
             if r.is_finite() {
                 ratios.push(r);
             }

@@ -32,6 +32,22 @@ fn pixel_in(camera: &Camera) -> impl Strategy<Value = Point2<f64>> {
 }
 
 proptest! {
+    /// A point `d` off the ray, square to it, is `d` from it, wherever along
+    /// the ray it lies; a sphere of that radius around it just touches the ray.
+    #[test]
+    fn a_point_square_off_the_ray_is_its_offset_away(pixel in pixel_in(&h36m_camera()), t in 0.5..10.0f64, d in 0.0..2.0f64, angle in 0.0..std::f64::consts::TAU) {
+        let ray = h36m_camera().back_project(&pixel).unwrap();
+        let u = ray.direction.into_inner();
+        let a = u.cross(&nalgebra::Vector3::x()).normalize();
+        let b = u.cross(&a);
+        let point = ray.at(t) + (a * angle.cos() + b * angle.sin()) * d;
+        prop_assert!((ray.distance_to(&point) - d).abs() < 1e-9);
+        if d > 1e-6 && d < t {
+            prop_assert!(matches!(ray.sphere_intersections(&point, 0.999 * d), Intersections::None));
+            prop_assert!(matches!(ray.sphere_intersections(&point, 1.001 * d), Intersections::Two(..)));
+        }
+    }
+
     #[test]
     fn projecting_a_back_projected_pixel_gives_the_pixel(k in 0usize..3, u in 0.0..1.0f64, v in 0.0..1.0f64, depth in 0.5..10.0f64) {
         let camera = cameras()[k];
