@@ -59,12 +59,43 @@ pub fn lift_clip(
     fps: f64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Frame>, Error> {
-    let depths = if params.tracks_depth() {
+    let depths = clip_depths(camera, lengths_m, params, frames, fps);
+    lift_clip_at(camera, lengths_m, params, frames, depths.as_deref(), progress)
+}
+
+/// The clip's depth track where `params` asks for one ([`Params::tracks_depth`]).
+fn clip_depths(
+    camera: &Camera,
+    lengths_m: &[f64; NUM_BONES],
+    params: &Params,
+    frames: &[Pose2],
+    fps: f64,
+) -> Option<Vec<f64>> {
+    if params.tracks_depth() {
         crate::scene::depth_track(frames, camera, lengths_m, params, fps)
     } else {
         None
-    };
-    lift_clip_at(camera, lengths_m, params, frames, depths.as_deref(), progress)
+    }
+}
+
+/// One pass of `lifter` over `frames` in `order`, each frame's Waist held at
+/// its depth from `depths_m` when given; `progress` once per frame.
+fn pass(
+    mut lifter: Lifter,
+    frames: &[Pose2],
+    depths_m: Option<&[f64]>,
+    order: impl Iterator<Item = usize>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Frame>, Error> {
+    order
+        .map(|i| {
+            progress();
+            if let Some(d) = depths_m {
+                lifter.set_depth(d[i]);
+            }
+            lifter.lift(&frames[i])
+        })
+        .collect()
 }
 
 /// The bone lengths `lengths_m` with both thighs raised for this clip
@@ -94,19 +125,9 @@ pub fn reach_thighs(
 ) -> Result<[f64; NUM_BONES], Error> {
     let Some(q) = params.thigh_reach_quantile else { return Ok(*lengths_m) };
     let once = Params { both_directions: false, thigh_reach_quantile: None, ..params.clone() };
-    let depths = if once.tracks_depth() {
-        crate::scene::depth_track(frames, camera, lengths_m, &once, fps)
-    } else {
-        None
-    };
-    let mut lifter = Lifter::new(*camera, *lengths_m, once)?.legs_only();
-    let mut out = Vec::with_capacity(frames.len());
-    for (i, frame) in frames.iter().enumerate() {
-        if let Some(d) = &depths {
-            lifter.set_depth(d[i]);
-        }
-        out.push(lifter.lift(frame)?);
-    }
+    let depths = clip_depths(camera, lengths_m, &once, frames, fps);
+    let lifter = Lifter::new(*camera, *lengths_m, once)?.legs_only();
+    let out = pass(lifter, frames, depths.as_deref(), 0..frames.len(), &|| {})?;
     let thighs = [Joint::LeftKnee, Joint::RightKnee];
     let mut ratios: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for (f, p2) in out.iter().zip(frames) {
@@ -163,23 +184,14 @@ pub fn lift_clip_at(
             message: "one finite positive depth per frame".into(),
         });
     }
-    let pass = |order: &mut dyn Iterator<Item = usize>| -> Result<Vec<Frame>, Error> {
-        let mut lifter = Lifter::new(*camera, *lengths_m, params.clone())?;
-        order
-            .map(|i| {
-                progress();
-                if let Some(d) = depths_m {
-                    lifter.set_depth(d[i]);
-                }
-                lifter.lift(&frames[i])
-            })
-            .collect()
-    };
+    let lifter = || Lifter::new(*camera, *lengths_m, params.clone());
+    let forward = || pass(lifter()?, frames, depths_m, 0..frames.len(), progress);
     if !params.lifts_backward() {
-        return pass(&mut (0..frames.len()));
+        return forward();
     }
-    let (out, backward) =
-        rayon::join(|| pass(&mut (0..frames.len())), || pass(&mut (0..frames.len()).rev()));
+    let (out, backward) = rayon::join(forward, || {
+        pass(lifter()?, frames, depths_m, (0..frames.len()).rev(), progress)
+    });
     let mut out = out?;
     for (f, b) in out.iter_mut().zip(backward?.into_iter().rev()) {
         *f = combine(f, &b, params.exact_bone_lengths.then_some(lengths_m));

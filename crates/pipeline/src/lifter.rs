@@ -886,9 +886,9 @@ mod tests {
 
     use super::*;
 
-    /// Lifts the synthetic walk with a full and a legs-only lifter: per frame,
-    /// the largest distance between the two's leg joints, and whether the
-    /// legs-only lifter's reports are a legs-only solve's.
+    /// Lifts the synthetic walk with a full and a legs-only lifter, checking
+    /// that only the full one solves an upper body: per frame, the largest
+    /// distance between the two's leg joints.
     fn legs_apart(params: Params) -> Vec<f64> {
         let camera =
             Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap());
