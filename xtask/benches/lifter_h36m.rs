@@ -89,6 +89,17 @@ fn lifter(c: &mut Criterion) {
                 }
             })
         });
+        // The same without the warm damping (`solver_warm_damping: None`), for
+        // the comparison in docs/benchmarks.md.
+        let cold = Params { solver_warm_damping: None, ..params.clone() };
+        group.bench_function(format!("{name}_cold_damping"), |b| {
+            b.iter(|| {
+                let mut lifter = Lifter::new(*camera, lengths, cold.clone()).unwrap();
+                for f in frames {
+                    black_box(lifter.lift(f).unwrap());
+                }
+            })
+        });
         // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
         // forward pass of the legs, `reach_thighs`), then both directions
         // (`lift_clip`); frames per second of the clip: on one thread, and with

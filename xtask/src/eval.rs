@@ -1022,7 +1022,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 14] = [
+    let beyond: [(&'static str, TakeFromBase); 15] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1041,6 +1041,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
             p.depth_smoothing_s = b.depth_smoothing_s;
         }),
         ("+thighs", |p, b| p.thigh_reach_quantile = b.thigh_reach_quantile),
+        ("+damping", |p, b| p.solver_warm_damping = b.solver_warm_damping),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1286,7 +1287,8 @@ mod tests {
                 "+smooth 2D",
                 "+backward",
                 "+depth",
-                "+thighs"
+                "+thighs",
+                "+damping"
             ]
         );
         // The paper's steps end at the paper's mode.

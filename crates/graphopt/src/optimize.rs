@@ -17,7 +17,8 @@ pub enum Algorithm {
     /// solve `(H + lambda I) delta = -g`; with the gain ratio
     /// `rho = (F(x) - F(x + delta)) / (delta^T (lambda delta - g))`,
     /// accept if `rho > 0` and set `lambda *= max(1/3, 1 - (2 rho - 1)^3)`, `nu = 2`;
-    /// otherwise reject, `lambda *= nu`, `nu *= 2`.
+    /// otherwise reject, `lambda *= nu`, `nu *= 2` (and at least
+    /// [`Params::rejection_lambda`]).
     /// The initial `lambda` is `tau * max(diag H)`.
     #[default]
     LevenbergMarquardt,
@@ -64,6 +65,19 @@ pub struct Params {
     /// cost is still rejected and `lambda` grows by Nielsen's rule, so a poor
     /// start costs iterations, not correctness.
     pub tau: f64,
+    /// LM: after a rejected step, `lambda` rises at least to this. `None` (the
+    /// default) leaves it to Nielsen's rule alone.
+    ///
+    /// For a sequence of like problems, such as a tracker's frames: pass the
+    /// damping at which the previous solve accepted its first step
+    /// ([`Report::accepted_lambda`]), or a fraction of it. Each solve still
+    /// tries the nearly undamped step first (`tau`), but when that step is
+    /// rejected, it goes straight to a damping known to work. Otherwise it would
+    /// climb there by doubling, one rejected step (a factorization and a cost)
+    /// at a time. In the pose lifter's solves that climb was most of the work:
+    /// about 15 rejected steps per frame against 5 accepted
+    /// (docs/benchmarks.md).
+    pub rejection_lambda: Option<f64>,
     /// LM and dogleg: give up after this many consecutive rejected steps.
     /// Default: `10`.
     pub max_rejections: usize,
@@ -85,11 +99,20 @@ impl Default for Params {
             step_tol: 1e-10,
             gradient_tol: 1e-12,
             tau: 1e-10,
+            rejection_lambda: None,
             max_rejections: 10,
             trust_radius: None,
             linear_solver: LinearSolver::Auto,
         }
     }
+}
+
+/// LM's damping and its growth factor after a rejected step: Nielsen's rule,
+/// then at least [`Params::rejection_lambda`].
+fn raised(lambda: f64, nu: f64, params: &Params) -> (f64, f64) {
+    let raised = lambda * nu;
+    let floor = params.rejection_lambda.filter(|l| l.is_finite()).unwrap_or(0.0);
+    (raised.max(floor), nu * 2.0)
 }
 
 /// Why the optimizer stopped.
@@ -133,6 +156,10 @@ pub struct Report {
     pub failed_factorizations: usize,
     /// Why it stopped.
     pub termination: Termination,
+    /// LM: the damping `lambda` of the first accepted step (`None` if no step
+    /// was accepted, and for the other algorithms); see
+    /// [`Params::rejection_lambda`].
+    pub accepted_lambda: Option<f64>,
     /// Which linear solver ran.
     pub linear_solver: LinearSolverKind,
     /// Wall time of the whole call, including structure analysis if it ran.
@@ -397,6 +424,7 @@ impl Workspace {
             rejected_steps: 0,
             failed_factorizations: 0,
             termination,
+            accepted_lambda: None,
             linear_solver: self.backend.kind(),
             elapsed: Duration::ZERO,
         }
@@ -429,8 +457,7 @@ impl Workspace {
                 }
                 if !self.backend.solve(&self.diag, lambda, &mut self.step) {
                     report.failed_factorizations += 1;
-                    lambda *= nu;
-                    nu *= 2.0;
+                    (lambda, nu) = raised(lambda, nu, params);
                     rejections += 1;
                     continue;
                 }
@@ -452,6 +479,7 @@ impl Workspace {
                         self.swap_system();
                         if let Ok((new_chi2, new_cost)) = self.linearize(graph, iteration) {
                             let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                            report.accepted_lambda.get_or_insert(lambda);
                             lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
                             nu = 2.0;
                             x_norm += step_norm;
@@ -471,8 +499,7 @@ impl Workspace {
                 self.restore(graph);
                 report.rejected_steps += 1;
                 rejections += 1;
-                lambda *= nu;
-                nu *= 2.0;
+                (lambda, nu) = raised(lambda, nu, params);
             }
             if accepted {
                 report.iterations = iteration;

@@ -23,6 +23,8 @@ pub struct StageReport {
     pub cost: f64,
     /// LM iterations.
     pub iterations: usize,
+    /// LM steps tried and rejected (graphopt's `Report::rejected_steps`).
+    pub rejected_steps: usize,
 }
 
 /// Up to two joints a correction moved, with their new positions.
@@ -215,6 +217,9 @@ struct Stage {
     /// upper body): edge, joint, parent; each frame's `r` is 1 when the joint
     /// is lower in the image than its parent, else 0.
     deeper_below: Vec<(EdgeId, Joint, Joint)>,
+    /// The damping of the first step this stage's last solve accepted
+    /// (`Params::solver_warm_damping`).
+    accepted_lambda: Option<f64>,
 }
 
 pub(crate) const LEG_JOINTS: [Joint; 7] = [
@@ -444,6 +449,7 @@ impl Lifter {
             depth_orders,
             waist_prior,
             deeper_below,
+            accepted_lambda: None,
         })
     }
 
@@ -716,7 +722,9 @@ impl Lifter {
             corrections.moved[1] = moved(&corrections.right_leg, &pose);
         }
         // Step 5: solve the legs.
-        let legs = Self::solve(&mut self.legs, &mut pose, frame, r, &self.solver, self.depth_m)?;
+        let warm = self.params.solver_warm_damping;
+        let legs =
+            Self::solve(&mut self.legs, &mut pose, frame, r, &self.solver, warm, self.depth_m)?;
         if self.legs_only {
             if LEG_JOINTS.iter().any(|&j| !finite(&pose.get(j))) {
                 return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
@@ -739,7 +747,8 @@ impl Lifter {
             corrections.moved[4] = moved(&corrections.right_arm, &pose);
         }
         // Step 7: solve the upper body with the hips fixed.
-        let upper = Self::solve(&mut self.upper, &mut pose, frame, r, &self.solver, self.depth_m)?;
+        let upper =
+            Self::solve(&mut self.upper, &mut pose, frame, r, &self.solver, warm, self.depth_m)?;
         if !pose.positions_m.iter().all(finite) {
             return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
         }
@@ -770,6 +779,7 @@ impl Lifter {
         frame: &Pose2,
         r: f64,
         params: &graphopt::Params,
+        warm_damping: Option<f64>,
         depth: f64,
     ) -> Result<StageReport, Error> {
         for &j in stage.joints {
@@ -803,7 +813,16 @@ impl Lifter {
         {
             edge.target = depth;
         }
-        let report = stage.workspace.optimize(&mut stage.graph, params)?;
+        let report = match (warm_damping, stage.accepted_lambda) {
+            (Some(f), Some(l)) => {
+                let warm = graphopt::Params { rejection_lambda: Some(f * l), ..params.clone() };
+                stage.workspace.optimize(&mut stage.graph, &warm)?
+            }
+            _ => stage.workspace.optimize(&mut stage.graph, params)?,
+        };
+        if report.accepted_lambda.is_some() {
+            stage.accepted_lambda = report.accepted_lambda;
+        }
         for &j in stage.joints {
             if let Some(v) = stage.vertex[j.index()]
                 && !stage.graph.is_fixed(v)
@@ -812,7 +831,11 @@ impl Lifter {
                 pose.positions_m[j.index()] = Point3::from(*x);
             }
         }
-        Ok(StageReport { cost: report.final_chi2, iterations: report.iterations })
+        Ok(StageReport {
+            cost: report.final_chi2,
+            iterations: report.iterations,
+            rejected_steps: report.rejected_steps,
+        })
     }
 
     /// The normalized 2D torso size of Eq. 5 (the spine length at depth 1).
@@ -930,5 +953,45 @@ mod tests {
         apart.sort_by(f64::total_cmp);
         assert!(apart[n / 2] < 1e-4, "{:?}", &apart[n / 2..]);
         assert!(apart[n * 95 / 100] < 0.02, "{:?}", &apart[n * 9 / 10..]);
+    }
+
+    /// `solver_warm_damping` spares rejected LM steps on the synthetic walk
+    /// (1 191 cold, 832 warm), and the walk is lifted as well: its mean
+    /// root-relative joint error is 51.5 mm cold and 48.7 warm. The poses are
+    /// not the same: the damping decides where a solve that starts near the
+    /// meeting point of a bone's two depth solutions ends up.
+    #[test]
+    fn warm_damping_spares_rejected_steps() {
+        let camera =
+            Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap());
+        let walk = crate::synthetic::motion(200, 5.0);
+        let lift = |warm| {
+            let params = Params { solver_warm_damping: warm, ..Params::default() };
+            let mut lifter = Lifter::new(camera, crate::synthetic::LENGTHS_M, params).unwrap();
+            walk.iter()
+                .map(|pose| lifter.lift(&crate::observe(&camera, &pose.positions_m)).unwrap())
+                .collect::<Vec<_>>()
+        };
+        let rejected = |frames: &[Frame]| -> usize {
+            let stages = frames.iter().map(|f| [f.diagnostics.legs, f.diagnostics.upper]);
+            stages.flatten().map(|s| s.rejected_steps).sum()
+        };
+        let error_m = |frames: &[Frame]| -> f64 {
+            let per_frame = frames.iter().zip(&walk).map(|(f, truth)| {
+                let Some(pose) = f.pose else { panic!("a gap in the walk") };
+                let (root, true_root) = (pose.get(Joint::Waist), truth.get(Joint::Waist));
+                let joints = Joint::ALL.iter();
+                let sum: f64 = joints
+                    .map(|&j| ((pose.get(j) - root) - (truth.get(j) - true_root)).norm())
+                    .sum();
+                sum / NUM_JOINTS as f64
+            });
+            per_frame.sum::<f64>() / frames.len() as f64
+        };
+        let (cold, warm) = (lift(None), lift(Some(0.25)));
+        let (r_cold, r_warm) = (rejected(&cold), rejected(&warm));
+        assert!(r_warm * 5 < r_cold * 4, "rejected steps: {r_cold} cold, {r_warm} warm");
+        let (e_cold, e_warm) = (error_m(&cold), error_m(&warm));
+        assert!(e_warm < 1.05 * e_cold, "error: {e_cold} m cold, {e_warm} m warm");
     }
 }

@@ -144,6 +144,17 @@ pub struct Params {
     /// fraction (graphopt's `rel_cost_tol`). Default: 1e-3: a warm-started
     /// frame needs millimetres, not machine precision (docs/pipeline.md).
     pub solver_rel_tol: f64,
+    /// When a stage's first, nearly undamped LM step is rejected, the damping
+    /// rises at once to this fraction of the damping at which the stage's
+    /// previous solve accepted its first step (graphopt's
+    /// `Params::rejection_lambda`), not by Nielsen's doubling from graphopt's
+    /// `tau`. `None` doubles from `tau` in every frame, as this lifter did
+    /// before. Default: `Some(0.25)`. It makes
+    /// streaming on ground-truth 2D about 1.4 times as fast, since the doubling
+    /// was most of the rejected steps (docs/benchmarks.md). It moves no
+    /// subject by more than a millimetre on Human3.6M (docs/results.md). Off in
+    /// [`Params::paper`].
+    pub solver_warm_damping: Option<f64>,
     /// The warm start of a frame is the previous pose moved on by this fraction
     /// of its last change (a constant-velocity prediction; 0 is the paper's
     /// plain warm start). A limb that swings through the image plane, where its
@@ -285,6 +296,7 @@ impl Default for Params {
             corrections: Corrections::default(),
             max_iterations: 10,
             solver_rel_tol: 1e-3,
+            solver_warm_damping: Some(0.25),
             velocity_warm_start: 1.0,
             min_joints: 8,
             ray_initialization: true,
@@ -368,6 +380,7 @@ impl Params {
         p.keypoint_smoothing_s = 0.0;
         p.both_directions = false;
         p.depth_window_s = 0.0;
+        p.solver_warm_damping = None;
         p
     }
 
@@ -460,6 +473,9 @@ impl Params {
         }
         if !(self.solver_rel_tol.is_finite() && self.solver_rel_tol >= 0.0) {
             return bad("solver_rel_tol", "must be a non-negative number");
+        }
+        if self.solver_warm_damping.is_some_and(|f| !(f.is_finite() && f > 0.0)) {
+            return bad("solver_warm_damping", "must be a positive number");
         }
         if self.max_iterations == 0 {
             return bad("max_iterations", "must be at least 1");

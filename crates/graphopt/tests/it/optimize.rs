@@ -497,3 +497,61 @@ fn a_workspace_is_reused_and_rebuilt_when_the_structure_changes() {
     ws.optimize(&mut s.graph, &Params::default()).unwrap();
     assert_eq!(ws.dim(), 16 * 3);
 }
+
+/// `e = atan(x) - atan(target)`: far from the target its slope is tiny, so the
+/// Gauss-Newton step overshoots far and LM rejects steps until `lambda` has
+/// grown to about the slope squared.
+#[derive(Debug)]
+struct Atan {
+    vertex: [VertexId; 1],
+    target: f64,
+}
+
+impl Edge for Atan {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[VertexId] {
+        &self.vertex
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        out[0] = v.get::<Vector1<f64>>(self.vertex[0]).x.atan() - self.target.atan();
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        let x = v.get::<Vector1<f64>>(self.vertex[0]).x;
+        jac.vertex_mut(0)[0] = 1.0 / (1.0 + x * x);
+        Derivatives::Analytic
+    }
+}
+
+fn solve_atan(start: f64, target: f64, params: &Params) -> (f64, graphopt::Report) {
+    let mut graph = Graph::new();
+    let v = graph.add_vertex(Vector1::new(start));
+    graph.add_edge(Atan { vertex: [v], target }).unwrap();
+    let report = optimize(&mut graph, params).unwrap();
+    (graph.vertex::<Vector1<f64>>(v).unwrap().x, report)
+}
+
+proptest! {
+    /// `rejection_lambda` at the damping a like solve accepted spares the
+    /// climb of rejected steps and ends at the same optimum; the first trial
+    /// is still the nearly undamped step, so a solve whose first step is good
+    /// is unchanged.
+    #[test]
+    fn rejection_lambda_spares_the_climb(start in 5.0..20.0f64, target in 0.2..0.5f64) {
+        let params = Params { max_rejections: 30, ..Params::default() };
+        let (x, cold) = solve_atan(start, target, &params);
+        prop_assert!(cold.rejected_steps >= 5, "{cold:?}");
+        let accepted = cold.accepted_lambda.unwrap();
+        let warm_params = Params { rejection_lambda: Some(accepted), ..params.clone() };
+        let (y, warm) = solve_atan(start, target, &warm_params);
+        prop_assert!((x - target).abs() < 1e-3 && (y - target).abs() < 1e-3, "{x} {y}");
+        prop_assert!(warm.rejected_steps + 3 <= cold.rejected_steps, "{warm:?} {cold:?}");
+        // Near the target the undamped step is accepted at once, with or without it.
+        let (a, near) = solve_atan(target + 0.01, target, &params);
+        let (b, near_warm) = solve_atan(target + 0.01, target, &warm_params);
+        prop_assert_eq!(near.rejected_steps, 0);
+        prop_assert_eq!(a, b);
+        prop_assert_eq!(near.iterations, near_warm.iterations);
+    }
+}

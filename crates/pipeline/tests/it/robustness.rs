@@ -145,8 +145,11 @@ fn a_jump_to_another_person_reinitializes_and_is_flagged() {
 fn a_bad_warm_start_is_retried_from_scratch() {
     let (truth, inputs) = clean();
     // A retry threshold of 5 px; the default (docs/reliability.md) is set from
-    // the reprojection errors of real runs.
-    let params = Params { retry_reprojection_px: Some(5.0), ..Params::default() };
+    // the reprojection errors of real runs. Without the warm damping: with it,
+    // LM climbs out of the start below within its ten iterations (1.6 px), and
+    // there is nothing left to retry.
+    let params =
+        Params { retry_reprojection_px: Some(5.0), solver_warm_damping: None, ..Params::default() };
     let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, params).unwrap();
     let _ = lifter.lift(&inputs[0]).unwrap();
     // Seed the next frame upside down about the Waist: ten LM iterations from
@@ -165,7 +168,7 @@ fn a_bad_warm_start_is_retried_from_scratch() {
     let mut lifter = Lifter::new(
         camera(),
         synthetic::LENGTHS_M,
-        Params { retry_reprojection_px: None, ..Params::default() },
+        Params { retry_reprojection_px: None, solver_warm_damping: None, ..Params::default() },
     )
     .unwrap();
     let _ = lifter.lift(&inputs[0]).unwrap();
