@@ -81,25 +81,18 @@ fn lifter(c: &mut Criterion) {
                 .unwrap();
         let lengths = bone_lengths(&props, spine);
         group.throughput(Throughput::Elements(frames.len() as u64));
-        group.bench_function(*name, |b| {
-            b.iter(|| {
-                let mut lifter = Lifter::new(*camera, lengths, params.clone()).unwrap();
-                for f in frames {
-                    black_box(lifter.lift(f).unwrap());
-                }
-            })
-        });
+        // The streaming lifter, one pass over the clip with `p`.
+        let stream = |p: &Params| {
+            let mut lifter = Lifter::new(*camera, lengths, p.clone()).unwrap();
+            for f in frames {
+                black_box(lifter.lift(f).unwrap());
+            }
+        };
+        group.bench_function(*name, |b| b.iter(|| stream(&params)));
         // The same without the warm damping (`solver_warm_damping: None`), for
         // the comparison in docs/benchmarks.md.
         let cold = Params { solver_warm_damping: None, ..params.clone() };
-        group.bench_function(format!("{name}_cold_damping"), |b| {
-            b.iter(|| {
-                let mut lifter = Lifter::new(*camera, lengths, cold.clone()).unwrap();
-                for f in frames {
-                    black_box(lifter.lift(f).unwrap());
-                }
-            })
-        });
+        group.bench_function(format!("{name}_cold_damping"), |b| b.iter(|| stream(&cold)));
         // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
         // forward pass of the legs, `reach_thighs`), then both directions
         // (`lift_clip`); frames per second of the clip: on one thread, and with

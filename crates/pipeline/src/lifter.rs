@@ -909,12 +909,16 @@ mod tests {
 
     use super::*;
 
+    /// The pinhole camera the tests' synthetic walk is seen by.
+    fn camera() -> Camera {
+        Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap())
+    }
+
     /// Lifts the synthetic walk with a full and a legs-only lifter, checking
     /// that only the full one solves an upper body: per frame, the largest
     /// distance between the two's leg joints.
     fn legs_apart(params: Params) -> Vec<f64> {
-        let camera =
-            Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap());
+        let camera = camera();
         let lengths = crate::synthetic::LENGTHS_M;
         let mut full = Lifter::new(camera, lengths, params.clone()).unwrap();
         let mut legs = Lifter::new(camera, lengths, params).unwrap().legs_only();
@@ -962,8 +966,7 @@ mod tests {
     /// meeting point of a bone's two depth solutions ends up.
     #[test]
     fn warm_damping_spares_rejected_steps() {
-        let camera =
-            Camera::pinhole(Intrinsics::new(1145.0, 1144.0, 500.0, 500.0, 1000, 1000).unwrap());
+        let camera = camera();
         let walk = crate::synthetic::motion(200, 5.0);
         let lift = |warm| {
             let params = Params { solver_warm_damping: warm, ..Params::default() };
