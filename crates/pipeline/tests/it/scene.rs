@@ -53,9 +53,16 @@ proptest! {
             }
         }
     }
+}
 
-    #[test]
-    fn a_leg_flipped_through_its_knee_is_chosen_back_by_the_floor(k in 0usize..1000) {
+/// Every frame of the synthetic walk, not a random sample: only about one
+/// in five has a flip that lifts the foot 5 cm off the floor, so a proptest
+/// that drew frames and discarded the rest could run out of draws.
+#[test]
+fn a_leg_flipped_through_its_knee_is_chosen_back_by_the_floor() {
+    let cam = camera();
+    let mut decidable = 0;
+    for k in 0..1000 {
         let truth = synthetic::frame(k, 5.0);
         let floor = floor_under(&truth);
         // The leg whose ankle is lower stands on the floor.
@@ -70,20 +77,28 @@ proptest! {
         let mut pose = truth;
         let flipped = dual_point(&truth.get(ankle), &truth.get(knee)).unwrap();
         // Only a flip that lifts the foot off the floor by 5 cm is decidable.
-        prop_assume!(floor.height(&flipped) > 0.05);
+        if floor.height(&flipped) <= 0.05 {
+            continue;
+        }
+        decidable += 1;
         pose.positions_m[ankle.index()] = flipped;
         let w = LegChoice { switch_cost: 0.0, ..LegChoice::default() };
         choose_legs(&mut pose, &floor, &w);
-        prop_assert!((pose.get(ankle) - truth.get(ankle)).norm() < 1e-6,
-            "{:?} at {} against {}", side, pose.get(ankle), truth.get(ankle));
+        assert!(
+            (pose.get(ankle) - truth.get(ankle)).norm() < 1e-6,
+            "frame {k}: {side:?} at {} against {}",
+            pose.get(ankle),
+            truth.get(ankle)
+        );
         // The candidates keep every pixel.
-        let cam = camera();
         let (a, b) = (project(&cam, &pose), project(&cam, &truth));
         for j in Joint::ALL {
             let (p, q) = (a.get(j).unwrap().pixel(), b.get(j).unwrap().pixel());
-            prop_assert!((p - q).norm() < 1e-6, "{:?}", j);
+            assert!((p - q).norm() < 1e-6, "frame {k}: {j:?}");
         }
     }
+    // The walk must give the rule something to decide.
+    assert!(decidable >= 100, "only {decidable} decidable frames");
 }
 
 #[test]
