@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 71.2 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 69.8 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 71.2).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 69.8).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -1088,9 +1088,14 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
     // on the last bit of their input by up to centimetres where a joint's two
     // solutions meet (the defaults move this clip's right wrist at frame 10
     // by 24 mm between the JSON and the CSV); the formats are compared with
-    // the solves run to convergence.
+    // the solves run to convergence, in least squares: with the reprojection
+    // kernel's flat tails the two runs still stop up to 0.3 mm apart.
     let converged = dir.join("converged.ron");
-    std::fs::write(&converged, "(solver_rel_tol: 1e-12, max_iterations: 200)").unwrap();
+    std::fs::write(
+        &converged,
+        "(solver_rel_tol: 1e-12, max_iterations: 200, terms: (reprojection_cauchy_spine: 0.0))",
+    )
+    .unwrap();
     let lift = |input: &Path, out: &Path| {
         let fps: &[&str] = if input.ends_with("tasks.csv") { &[] } else { &["--fps", "25"] };
         let params = ["--image-size", "1000x1000", "--params", converged.to_str().unwrap()];

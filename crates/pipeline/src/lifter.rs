@@ -435,6 +435,16 @@ impl Lifter {
         }
         let free = &joints[fixed..];
         let reprojection = Self::add_reprojections(&mut graph, &vertex, free, camera, wr)?;
+        if p.terms.reprojection_cauchy_spine > 0.0 {
+            // The kernel acts on the weighted residual, whose square root is
+            // the residual in metres at the supposed depth times
+            // sqrt(terms.reprojection), and the spine is in those metres too.
+            let spine = lengths[skeleton::Bone::SPINE.index()];
+            let delta = p.terms.reprojection_cauchy_spine * spine * p.terms.reprojection.sqrt();
+            for id in reprojection.iter().flatten() {
+                graph.set_kernel(*id, Some(graphopt::Kernel::Cauchy { delta }));
+            }
+        }
         // The Waist has no parent bone; every other free joint has one.
         Self::add_bones(&mut graph, &vertex, lengths, free, p.terms.bone_length)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));

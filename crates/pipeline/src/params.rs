@@ -193,6 +193,17 @@ pub struct Params {
 pub struct Terms {
     /// `E_R`, Eq. 22. Default: 1.
     pub reprojection: f64,
+    /// The scale of a Cauchy kernel on each reprojection residual `E_R`, as a
+    /// fraction of the spine's length (Step 1's Waist–Neck), so that it is a
+    /// share of the person's size in the image, as a detector's errors are
+    /// (the paper has no kernel). A keypoint this far off its projection
+    /// counts half as much as in least squares, one three times as far a
+    /// tenth, so that a detector's outliers (a wrist found on the other arm, a
+    /// shoulder on the collar) no longer drag their bones onto the wrong
+    /// branch. 0 is plain least squares, as in `Params::paper`. Default: 0.05
+    /// (about 5 px on a person 400 px tall), chosen by leaving subjects out
+    /// over 0.03 / 0.04 / 0.05 (docs/pipeline.md).
+    pub reprojection_cauchy_spine: f64,
     /// `E_L`, Eq. 23. Default: 10 (bones ten times stiffer than reprojection).
     pub bone_length: f64,
     /// `E_O1`, `E_O2`, Eqs. 25-26. Default: 0.1, chosen leaving subjects out
@@ -317,6 +328,7 @@ impl Default for Terms {
     fn default() -> Self {
         Self {
             reprojection: 1.0,
+            reprojection_cauchy_spine: 0.05,
             bone_length: 10.0,
             orientation: 1e-1,
             shoulder_hip: 3e-2,
@@ -350,8 +362,8 @@ impl Params {
     /// ankle and wrist rules, the knee and elbow terms and the orientation
     /// weight chosen with them, the anthropometric bounds, exact bone
     /// lengths, the thighs' reach, whole-clip smoothing, the backward pass, the
-    /// depth track), so
-    /// the paper can be reproduced.
+    /// depth track, the warm damping, the reprojection kernel), so the paper
+    /// can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
@@ -371,6 +383,7 @@ impl Params {
         p.corrections.wrist_front = false;
         p.terms.knee_deeper = 0.0;
         p.terms.elbow_deeper = 0.0;
+        p.terms.reprojection_cauchy_spine = 0.0;
         p.terms.orientation = Terms::PAPER_ORIENTATION;
         p.proportion_bounds = false;
         p.proportion_prior = None;
@@ -493,6 +506,7 @@ impl Params {
         let t = &self.terms;
         for (name, w) in [
             ("terms.reprojection", t.reprojection),
+            ("terms.reprojection_cauchy_spine", t.reprojection_cauchy_spine),
             ("terms.bone_length", t.bone_length),
             ("terms.orientation", t.orientation),
             ("terms.shoulder_hip", t.shoulder_hip),

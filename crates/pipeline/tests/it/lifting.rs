@@ -246,6 +246,12 @@ fn parameters_round_trip_through_ron_and_are_checked() {
             .to_string()
             .contains("supposed_depth_m")
     );
+    assert!(
+        Params::from_ron("(terms: (reprojection_cauchy_spine: -0.04))")
+            .unwrap_err()
+            .to_string()
+            .contains("terms.reprojection_cauchy_spine")
+    );
     assert!(Params::from_ron("(no_such_field: 1)").is_err());
     assert!(Lifter::new(camera(), [0.0; 14], Params::default()).is_err());
 }
@@ -466,4 +472,53 @@ fn the_thighs_stay_without_the_rule_or_without_knees() {
         let bad = Params { thigh_reach_quantile: Some(q), ..Params::default() };
         assert!(bad.validate().is_err(), "quantile {q} accepted");
     }
+}
+
+/// The synthetic walk's 2D, one keypoint in three frames thrown `offset_px`
+/// off (a detector's outlier, the joint and direction turning from frame to
+/// frame), lifted with the true lengths by the streaming lifter; the mean
+/// MPJPE of the joints that were not thrown, with the parameters `set` gives.
+fn with_outliers(offset_px: f64, set: impl Fn(&mut Params)) -> f64 {
+    let (truth, mut inputs) = frames(600);
+    let mut thrown = vec![None; inputs.len()];
+    for (k, f) in inputs.iter_mut().enumerate().filter(|(k, _)| k % 3 == 0) {
+        let j = Joint::ALL[1 + (k / 3 * 7) % 14];
+        let angle = k as f64 * 2.4;
+        let kp = f.joints[j.index()].unwrap();
+        let moved = kp.pixel() + nalgebra::Vector2::new(angle.cos(), angle.sin()) * offset_px;
+        f.joints[j.index()] = skeleton::Keypoint::new(moved, kp.confidence());
+        thrown[k] = Some(j);
+    }
+    let mut params = Params::default();
+    set(&mut params);
+    let mut lifter = Lifter::new(camera(), truth[0].bone_lengths_m(), params.clone()).unwrap();
+    let (mut sum, mut n) = (0.0, 0);
+    for ((t, f), thrown) in truth.iter().zip(&inputs).zip(&thrown) {
+        let pose = lifter.lift(f).unwrap().pose.unwrap();
+        let scale = t.get(Joint::Waist).z / params.supposed_depth_m;
+        let (e0, t0) = (pose.get(Joint::Waist), t.get(Joint::Waist));
+        for &j in Joint::ALL[1..].iter().filter(|j| Some(**j) != *thrown) {
+            sum += ((pose.get(j) - e0) * scale - (t.get(j) - t0)).norm();
+            n += 1;
+        }
+    }
+    sum / n as f64 * 1000.0
+}
+
+#[test]
+fn the_reprojection_kernel_keeps_an_outlier_from_dragging_the_rest() {
+    // One keypoint thrown 40 px (0.17 m at the supposed depth, nine times
+    // the kernel's scale) in every third frame. Measured: 76.9 mm with the
+    // kernel, 90.1 without. On the clean 2D the kernel costs nothing (78.1
+    // and 80.9): it weighs residuals under its scale almost as least squares
+    // does. (This walk faces the camera, so its error is mostly branch
+    // choices, the first test's.)
+    let off = |p: &mut Params| p.terms.reprojection_cauchy_spine = 0.0;
+    let (with, without) = (with_outliers(40.0, |_| {}), with_outliers(40.0, off));
+    assert!(with < without - 5.0, "{with:.1} mm with the kernel, {without:.1} without");
+    let (clean_with, clean_without) = (with_outliers(0.0, |_| {}), with_outliers(0.0, off));
+    assert!(
+        clean_with < clean_without + 1.0,
+        "clean 2D: {clean_with:.1} mm with the kernel, {clean_without:.1} without"
+    );
 }
