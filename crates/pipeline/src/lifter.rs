@@ -148,6 +148,11 @@ struct Solved {
     legs: StageReport,
     upper: StageReport,
     reprojection_px: f64,
+    /// The median over the detected joints of their pixel distance to the
+    /// projection: what the retry judges, since the reprojection kernel leaves
+    /// an outlying keypoint unfit on purpose, and one such keypoint would
+    /// otherwise dominate the RMS.
+    median_px: f64,
 }
 
 /// A prior on a joint's depth: `e = z - target`, metres.
@@ -652,7 +657,7 @@ impl Lifter {
         let retry = match &solved {
             None | Some(Err(_)) => true,
             Some(Ok((_, s))) => {
-                self.params.retry_reprojection_px.is_some_and(|limit| s.reprojection_px > limit)
+                self.params.retry_reprojection_px.is_some_and(|limit| s.median_px > limit)
             }
         };
         if retry {
@@ -662,7 +667,7 @@ impl Lifter {
             let better = match (&solved, &again) {
                 (_, Err(_)) => false,
                 (None | Some(Err(_)), Ok(_)) => true,
-                (Some(Ok((_, a))), Ok((_, b))) => b.reprojection_px < a.reprojection_px,
+                (Some(Ok((_, a))), Ok((_, b))) => b.median_px < a.median_px,
             };
             if better {
                 solved = Some(again);
@@ -739,9 +744,9 @@ impl Lifter {
             if LEG_JOINTS.iter().any(|&j| !finite(&pose.get(j))) {
                 return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
             }
-            let reprojection_px = self.reprojection_px(frame, &pose, &LEG_JOINTS);
+            let (reprojection_px, median_px) = self.reprojection_px(frame, &pose, &LEG_JOINTS);
             let upper = StageReport::default();
-            return Ok((pose, Solved { corrections, legs, upper, reprojection_px }));
+            return Ok((pose, Solved { corrections, legs, upper, reprojection_px, median_px }));
         }
         // Step 6: neck and arms.
         let c = &self.params.corrections;
@@ -762,24 +767,33 @@ impl Lifter {
         if !pose.positions_m.iter().all(finite) {
             return Err(Error::BadParameter { name: "pose", message: "not finite".into() });
         }
-        let reprojection_px = self.reprojection_px(frame, &pose, &Joint::ALL);
-        Ok((pose, Solved { corrections, legs, upper, reprojection_px }))
+        let (reprojection_px, median_px) = self.reprojection_px(frame, &pose, &Joint::ALL);
+        Ok((pose, Solved { corrections, legs, upper, reprojection_px, median_px }))
     }
 
-    /// RMS pixel distance between the detected `joints` and the pose's projection.
-    fn reprojection_px(&self, frame: &Pose2, pose: &Pose3, joints: &[Joint]) -> f64 {
-        let (mut sum, mut n) = (0.0, 0usize);
+    /// The RMS and the median pixel distance between the detected `joints`
+    /// and the pose's projection.
+    fn reprojection_px(&self, frame: &Pose2, pose: &Pose3, joints: &[Joint]) -> (f64, f64) {
+        let mut errors = [0.0f64; NUM_JOINTS];
+        let mut n = 0usize;
         for &j in joints {
             if let Some(k) = frame.get(j) {
-                let e = self
+                errors[n] = self
                     .camera
                     .project(&pose.get(j))
-                    .map_or(f64::INFINITY, |p| (p - k.pixel()).norm_squared());
-                sum += e;
+                    .map_or(f64::INFINITY, |p| (p - k.pixel()).norm());
                 n += 1;
             }
         }
-        (sum / n.max(1) as f64).sqrt()
+        let errors = &mut errors[..n];
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / n.max(1) as f64).sqrt();
+        errors.sort_unstable_by(f64::total_cmp);
+        let median = match n {
+            0 => 0.0,
+            _ if n % 2 == 1 => errors[n / 2],
+            _ => 0.5 * (errors[n / 2 - 1] + errors[n / 2]),
+        };
+        (rms, median)
     }
 
     /// Loads `pose` and `frame` into a stage, solves, and writes the result back.

@@ -172,9 +172,11 @@ pub struct Params {
     /// torso sizes: a cut, or another person taking the detection. `None`:
     /// never. Default: 1 (docs/reliability.md).
     pub jump_reinit: Option<f64>,
-    /// When a warm-started frame ends with an RMS reprojection error above this
-    /// many pixels, solve it again from a fresh initialization and keep the
-    /// result that reprojects better. `None`: never. Default: 20
+    /// When a warm-started frame ends with a median reprojection error over
+    /// its joints above this many pixels, solve it again from a fresh
+    /// initialization and keep the result whose median is lower. The median,
+    /// not the RMS, because the reprojection kernel leaves an outlying
+    /// keypoint unfit on purpose. `None`: never. Default: 20
     /// (docs/reliability.md).
     pub retry_reprojection_px: Option<f64>,
     /// Undo left/right label swaps of the 2D detector, per arm and leg chain,

@@ -183,6 +183,25 @@ fn a_bad_warm_start_is_retried_from_scratch() {
 }
 
 #[test]
+fn one_outlying_keypoint_is_not_a_bad_start() {
+    // The reprojection kernel leaves a keypoint thrown 150 px unfit on
+    // purpose, which alone puts the RMS above 20 px (150 / sqrt(15) = 39);
+    // the retry judges the median, which the other joints keep low.
+    let (_, inputs) = clean();
+    let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, Params::default()).unwrap();
+    for f in &inputs[..10] {
+        let _ = lifter.lift(f).unwrap();
+    }
+    let mut f = inputs[10];
+    let j = Joint::LeftWrist.index();
+    let k = f.joints[j].unwrap();
+    f.joints[j] = Keypoint::new(k.pixel() + Vector2::new(150.0, 0.0), k.confidence());
+    let out = lifter.lift(&f).unwrap();
+    assert!(out.diagnostics.reprojection_px > 20.0, "{:?}", out.diagnostics);
+    assert!(!out.diagnostics.retried, "{:?}", out.diagnostics);
+}
+
+#[test]
 fn absurd_coordinates_give_gaps_or_finite_poses_never_nan() {
     let (_, inputs) = clean();
     let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, Params::default()).unwrap();
