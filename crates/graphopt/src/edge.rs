@@ -70,6 +70,49 @@ pub trait Edge: Any + Send + Sync + std::fmt::Debug {
     fn information(&self) -> Information<'_> {
         Information::Identity
     }
+
+    /// Whether [`Edge::second_order`] may provide a block. The optimizer asks
+    /// once, when it analyzes the graph, and asks `second_order` only of the
+    /// edges that answer `true`. Must not change over the edge's life.
+    /// Default: `false`.
+    fn provides_second_order(&self) -> bool {
+        false
+    }
+
+    /// Newton's second-order term of the Hessian for the vertex pair `(k, l)`
+    /// (indices into [`Edge::vertices`]), the part Gauss–Newton drops:
+    /// `sum_i w_i d^2 e_i / (d x_k d x_l)`, with `w = Omega e` the weighted
+    /// residual, in the vertices' tangent spaces. It is asked once per pair of
+    /// the edge's free vertices (and for each free vertex with itself), in
+    /// the order the Hessian stores the pair, so `k > l` happens.
+    ///
+    /// Return `false` (the default) to keep the Gauss–Newton `J^T Omega J`
+    /// here.
+    /// Otherwise write the whole `dim(x_k) x dim(x_l)` block, column-major,
+    /// into `out` and return `true`; the optimizer adds it, times the robust
+    /// kernel's weight, to the Hessian. The term does not change the cost or
+    /// its minimum, only the steps towards it.
+    ///
+    /// Worth providing where a residual is stiff and curved, and nonzero at
+    /// the solution: a penalty that holds a distance against other terms is
+    /// the case. There the dropped term is the penalty's force times the
+    /// curvature of its level set, and without it Gauss–Newton sees no
+    /// stiffness across the constraint, overshoots, and LM rejects steps until
+    /// the damping makes up for it. The whole Hessian must stay positive
+    /// semi-definite for LM's steps to be descent directions, so keep only
+    /// the part of the term that is (for example, a stretched distance's and
+    /// not a compressed one's).
+    fn second_order(
+        &self,
+        v: &Vertices<'_>,
+        weighted_residual: &[f64],
+        k: usize,
+        l: usize,
+        out: &mut [f64],
+    ) -> bool {
+        let _ = (v, weighted_residual, k, l, out);
+        false
+    }
 }
 
 /// How an edge's Jacobians were provided.

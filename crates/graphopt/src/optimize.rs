@@ -203,6 +203,10 @@ pub struct Workspace {
     weighted: Vec<f64>,
     jacobian: Vec<f64>,
     weighted_jacobian: Vec<f64>,
+    /// Per edge: [`Edge::provides_second_order`].
+    second_order_edges: Vec<bool>,
+    /// One Hessian block of [`Edge::second_order`].
+    second_order: Vec<f64>,
     probe_residual: Vec<f64>,
     backups: Vec<Box<dyn DynVertex>>,
     probes: Vec<Box<dyn DynVertex>>,
@@ -293,7 +297,7 @@ impl Workspace {
         let mut edge_pairs = Vec::with_capacity(graph.edge_count() + 1);
         let mut pairs = Vec::new();
         let mut active_edges = Vec::new();
-        let (mut max_dim, mut max_jac) = (0usize, 0usize);
+        let (mut max_dim, mut max_jac, mut max_vertex_dim) = (0usize, 0usize, 0usize);
         for (e, edge) in graph.edges.iter().enumerate() {
             let dim = edge.dim();
             let ids = edge.vertices();
@@ -309,6 +313,10 @@ impl Workspace {
             }
             vertex_dims.push(0);
             max_dim = max_dim.max(dim);
+            max_vertex_dim = ids
+                .iter()
+                .map(|id| graph.values[id.index()].dim())
+                .fold(max_vertex_dim, usize::max);
             max_jac = max_jac.max(acc);
             let mut any_free = false;
             for (k, a) in ids.iter().enumerate() {
@@ -378,6 +386,8 @@ impl Workspace {
             weighted: vec![0.0; max_dim],
             jacobian: vec![0.0; max_jac],
             weighted_jacobian: vec![0.0; max_jac],
+            second_order_edges: graph.edges.iter().map(|e| e.provides_second_order()).collect(),
+            second_order: vec![0.0; max_vertex_dim * max_vertex_dim],
             probe_residual: vec![0.0; 2 * max_dim],
             backups,
             probes,
@@ -879,6 +889,7 @@ impl Workspace {
                 }
             }
             // H_(row, col) += J_row^T (weight Omega J_col).
+            let second_order = self.second_order_edges[e];
             for p in &self.pairs[self.edge_pairs[e]..self.edge_pairs[e + 1]] {
                 let (kr, kc) = (p.row as usize, p.col as usize);
                 let (dr, dc) = (dims[kr], dims[kc]);
@@ -891,6 +902,19 @@ impl Workspace {
                     (6, 6) => accumulate_fixed::<6, 6>(dim, jr, wc, h),
                     (2, 2) => accumulate_fixed::<2, 2>(dim, jr, wc, h),
                     _ => accumulate(dim, dr, dc, jr, wc, h),
+                }
+                let second = &mut self.second_order[..dr * dc];
+                if second_order && edge.second_order(&vertices, wr, kr, kc, second) {
+                    if second.iter().any(|x| !x.is_finite()) {
+                        return Err(Error::NonFinite {
+                            edge: e,
+                            iteration,
+                            what: NonFiniteKind::Jacobian,
+                        });
+                    }
+                    for (hv, s) in h.iter_mut().zip(second.iter()) {
+                        *hv += weight * s;
+                    }
                 }
                 // A diagonal pair is accumulated in full (it is symmetric).
             }

@@ -86,6 +86,134 @@ pub fn check_jacobians<E: Edge + ?Sized>(
     Ok(true)
 }
 
+/// Where an edge's [`Edge::second_order`] disagrees with central differences.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SecondOrderMismatch {
+    /// The pair of the edge's vertices `(k, l)`.
+    pub vertices: (usize, usize),
+    /// The entry `(row, column)` of the `dim(x_k) x dim(x_l)` block.
+    pub entry: (usize, usize),
+    /// The edge's value.
+    pub analytic: f64,
+    /// Central differences of the gradient `J^T Omega e`, less `J^T Omega J`.
+    pub numeric: f64,
+}
+
+impl std::fmt::Display for SecondOrderMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "second order of x{} x{} [{}, {}]: analytic {} vs numeric {}",
+            self.vertices.0,
+            self.vertices.1,
+            self.entry.0,
+            self.entry.1,
+            self.analytic,
+            self.numeric
+        )
+    }
+}
+
+/// Checks `edge`'s [`Edge::second_order`] blocks against central differences
+/// of its gradient `J^T Omega e` (from its analytic Jacobians) less the
+/// Gauss–Newton part `J^T Omega J`, at the current values of `graph`'s
+/// vertices, with the tolerance `|a - n| <= tol * max(1, |n|)`. Only the
+/// pairs for which the edge provides a block are compared.
+///
+/// Returns `Ok(false)` when the edge provides no block here (or does not
+/// [provide them](Edge::provides_second_order) at all, or asks for numeric
+/// Jacobians), and `Ok(true)` when every block it provides agrees.
+///
+/// # Errors
+///
+/// The first mismatching entry.
+///
+/// # Panics
+///
+/// If the edge names a vertex not in `graph`.
+pub fn check_second_order<E: Edge + ?Sized>(
+    edge: &E,
+    graph: &Graph,
+    tol: f64,
+) -> Result<bool, SecondOrderMismatch> {
+    const STEP: f64 = 1e-6;
+    if !edge.provides_second_order() {
+        return Ok(false);
+    }
+    let dim = edge.dim();
+    let ids = edge.vertices();
+    let dims: Vec<usize> = ids.iter().map(|id| graph.values[id.index()].dim()).collect();
+    let mut offs = vec![0usize];
+    for d in &dims {
+        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
+    }
+    // The weighted residual and the Jacobian at a view; `None` for numeric ones.
+    let linearize = |view: &Vertices<'_>| -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut r = vec![0.0; dim];
+        edge.residual(view, &mut r);
+        let mut wr = vec![0.0; dim];
+        edge.information().apply(&r, &mut wr);
+        let mut jac = vec![0.0; offs.last().copied().unwrap_or(0)];
+        let derivs = edge.jacobians(
+            view,
+            &mut Jacobians { data: &mut jac, offsets: &offs, dims: &dims, rows: dim },
+        );
+        (derivs == Derivatives::Analytic).then_some((wr, jac))
+    };
+    // The gradient of vertex k's tangent coordinates, J_k^T Omega e.
+    let gradient = |wr: &[f64], jac: &[f64], k: usize| -> Vec<f64> {
+        let d = dims[k];
+        (0..d).map(|c| (0..dim).map(|row| jac[offs[k] + row * d + c] * wr[row]).sum()).collect()
+    };
+    let base = Vertices::new(&graph.values);
+    let Some((wr, jac)) = linearize(&base) else { return Ok(false) };
+    let mut probe = graph.values.iter().map(|v| v.clone_box()).collect::<Vec<_>>();
+    let mut provided = false;
+    for (k, &dk) in dims.iter().enumerate() {
+        for (l, &dl) in dims.iter().enumerate() {
+            let mut block = vec![0.0; dk * dl];
+            if !edge.second_order(&base, &wr, k, l, &mut block) {
+                continue;
+            }
+            provided = true;
+            let v = ids[l].index();
+            for j in 0..dl {
+                // Column j of x_l: d g_k / d x_l[j] by central differences.
+                let mut sides = [vec![], vec![]];
+                for (side, sign) in sides.iter_mut().zip([1.0, -1.0]) {
+                    probe[v].copy_from(&*graph.values[v]);
+                    let mut delta = vec![0.0; dl];
+                    delta[j] = sign * STEP;
+                    probe[v].oplus_dyn(&delta);
+                    let view = Vertices { values: &graph.values, replaced: Some((v, &*probe[v])) };
+                    let Some((wr, jac)) = linearize(&view) else { return Ok(false) };
+                    *side = gradient(&wr, &jac, k);
+                }
+                // J_k^T Omega J_l[:, j].
+                let column: Vec<f64> = (0..dim).map(|row| jac[offs[l] + row * dl + j]).collect();
+                let mut weighted = vec![0.0; dim];
+                edge.information().apply(&column, &mut weighted);
+                for i in 0..dk {
+                    let gn: f64 =
+                        (0..dim).map(|row| jac[offs[k] + row * dk + i] * weighted[row]).sum();
+                    let n = (sides[0][i] - sides[1][i]) / (2.0 * STEP) - gn;
+                    let a = block[i + j * dk];
+                    let diff = (a - n).abs();
+                    if diff.is_nan() || diff > tol * n.abs().max(1.0) {
+                        return Err(SecondOrderMismatch {
+                            vertices: (k, l),
+                            entry: (i, j),
+                            analytic: a,
+                            numeric: n,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(provided)
+}
+
 /// A small deterministic random generator (SplitMix64) for seeded test problems,
 /// so that tests and benchmarks never depend on the clock or on a `rand` crate.
 #[derive(Clone, Debug)]

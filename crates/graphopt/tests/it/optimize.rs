@@ -555,3 +555,120 @@ proptest! {
         prop_assert_eq!(near.iterations, near_warm.iterations);
     }
 }
+
+/// `e = |a - b| - length`, with its curvature (`Edge::second_order`) when
+/// stretched, if `curved`.
+#[derive(Debug)]
+struct Distance {
+    v: [VertexId; 2],
+    length: f64,
+    curved: bool,
+}
+
+impl Edge for Distance {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[VertexId] {
+        &self.v
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        let d = v.get::<Vector3<f64>>(self.v[0]) - v.get::<Vector3<f64>>(self.v[1]);
+        out[0] = d.norm() - self.length;
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        let d = v.get::<Vector3<f64>>(self.v[0]) - v.get::<Vector3<f64>>(self.v[1]);
+        let u = d / d.norm();
+        jac.vertex_mut(0).copy_from_slice(u.as_slice());
+        jac.vertex_mut(1).copy_from_slice((-u).as_slice());
+        Derivatives::Analytic
+    }
+    fn information(&self) -> Information<'_> {
+        Information::Scalar(1e4)
+    }
+    fn provides_second_order(&self) -> bool {
+        self.curved
+    }
+    fn second_order(
+        &self,
+        v: &Vertices<'_>,
+        weighted_residual: &[f64],
+        k: usize,
+        l: usize,
+        out: &mut [f64],
+    ) -> bool {
+        if !self.curved || weighted_residual[0] <= 0.0 {
+            return false;
+        }
+        let d = v.get::<Vector3<f64>>(self.v[0]) - v.get::<Vector3<f64>>(self.v[1]);
+        let n = d.norm();
+        let u = d / n;
+        let c = weighted_residual[0] / n * if k == l { 1.0 } else { -1.0 };
+        for j in 0..3 {
+            for i in 0..3 {
+                out[i + 3 * j] = c * (f64::from(u8::from(i == j)) - u[i] * u[j]);
+            }
+        }
+        true
+    }
+}
+
+/// `e = (x, y) - target`: a point seen along the z axis.
+#[derive(Debug)]
+struct Seen {
+    v: [VertexId; 1],
+    target: [f64; 2],
+}
+
+impl Edge for Seen {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn vertices(&self) -> &[VertexId] {
+        &self.v
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        let p = v.get::<Vector3<f64>>(self.v[0]);
+        out[0] = p.x - self.target[0];
+        out[1] = p.y - self.target[1];
+    }
+    fn jacobians(&self, _: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        jac.vertex_mut(0).copy_from_slice(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        Derivatives::Analytic
+    }
+}
+
+/// A point on a stiff rod from a fixed anchor, seen beyond the rod's reach,
+/// from starts all over the upper half of the rod's sphere: with the rod's
+/// curvature LM reaches the same optimum (the rod across the line of sight,
+/// stretched a little). From these far starts it does not take fewer steps
+/// (2 618 against 1 541 over the 24): sliding along a stiff curved
+/// constraint is slow either way, and the term pays near the solution, where
+/// a tracker's warm starts are (pipeline's `bone_curvature` test).
+#[test]
+fn an_edges_second_order_changes_the_steps_not_the_optimum() {
+    let solve = |start: Vector3<f64>, curved: bool| {
+        let mut g = Graph::new();
+        let anchor = g.add_vertex(Vector3::new(0.0, 0.0, 0.0));
+        g.set_fixed(anchor, true);
+        let p = g.add_vertex(start);
+        g.add_edge(Distance { v: [p, anchor], length: 1.0, curved }).unwrap();
+        g.add_edge(Seen { v: [p], target: [0.96, 0.6] }).unwrap();
+        let params = Params { rel_cost_tol: 1e-12, ..Params::default() };
+        optimize(&mut g, &params).unwrap();
+        *g.vertex::<Vector3<f64>>(p).unwrap()
+    };
+    for i in 0..8 {
+        for j in 1..4 {
+            let (azimuth, elevation) = (f64::from(i) * 0.785, f64::from(j) * 0.4);
+            let start = Vector3::new(
+                elevation.cos() * azimuth.cos(),
+                elevation.cos() * azimuth.sin(),
+                elevation.sin(),
+            );
+            let (a, b) = (solve(start, false), solve(start, true));
+            assert!((a - b).norm() < 1e-6, "{start:?}: {a:?} against {b:?}");
+            assert!(a.z.abs() < 1e-3 && a.norm() > 1.0, "{start:?}: {a:?}");
+        }
+    }
+}
