@@ -93,6 +93,9 @@ fn lifter(c: &mut Criterion) {
         // the comparison in docs/benchmarks.md.
         let cold = Params { solver_warm_damping: None, ..params.clone() };
         group.bench_function(format!("{name}_cold_damping"), |b| b.iter(|| stream(&cold)));
+        // With the bones' curvature (`solver_bone_curvature`), docs/benchmarks.md.
+        let curved = Params { solver_bone_curvature: true, ..params.clone() };
+        group.bench_function(format!("{name}_curvature"), |b| b.iter(|| stream(&curved)));
         // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
         // forward pass of the legs, `reach_thighs`), then both directions
         // (`lift_clip`); frames per second of the clip: on one thread, and with

@@ -113,12 +113,19 @@ pub struct BoneLength {
     pub length: f64,
     /// Paper: 1.
     pub weight: f64,
+    /// Gives the optimizer the stretched bone's curvature
+    /// ([`Edge::second_order`]): `w max(e, 0) (I - u u^T) / |d|` with `d` the
+    /// bone, `u` its direction, `+` on the two joints' own blocks and `-`
+    /// between them. Without it Gauss–Newton sees no stiffness across the
+    /// bone, so a joint whose bone is held stretched by its keypoint's ray
+    /// overshoots along that ray. Default (and the paper's g2o): `false`.
+    pub second_order: bool,
 }
 
 impl BoneLength {
     /// A bone between two joints.
     pub fn new(a: VertexId, b: VertexId, length: f64, weight: f64) -> Self {
-        Self { vertices: [a, b], length, weight }
+        Self { vertices: [a, b], length, weight, second_order: false }
     }
 }
 
@@ -141,6 +148,36 @@ impl Edge for BoneLength {
     }
     fn information(&self) -> Information<'_> {
         Information::Scalar(self.weight)
+    }
+    fn provides_second_order(&self) -> bool {
+        self.second_order
+    }
+    fn second_order(
+        &self,
+        v: &Vertices<'_>,
+        weighted_residual: &[f64],
+        k: usize,
+        l: usize,
+        out: &mut [f64],
+    ) -> bool {
+        // Only a stretched bone's term is positive semi-definite.
+        if !self.second_order || weighted_residual[0] <= 0.0 {
+            return false;
+        }
+        let d = point(v, self.vertices[0]) - point(v, self.vertices[1]);
+        let n = d.norm();
+        if n < 1e-12 {
+            return false;
+        }
+        let u = d / n;
+        let c = weighted_residual[0] / n * if k == l { 1.0 } else { -1.0 };
+        for j in 0..3 {
+            for i in 0..3 {
+                let identity = if i == j { 1.0 } else { 0.0 };
+                out[i + 3 * j] = c * (identity - u[i] * u[j]);
+            }
+        }
+        true
     }
 }
 

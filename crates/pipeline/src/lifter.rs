@@ -390,12 +390,14 @@ impl Lifter {
         vertex: &[Option<VertexId>; NUM_JOINTS],
         lengths: &[f64; NUM_BONES],
         bones: &[Joint],
-        weight: f64,
+        p: &Params,
     ) -> Result<(), Error> {
         for &child in bones {
             let (Some(bone), Some(parent)) = (child.bone(), child.parent()) else { continue };
             if let (Some(a), Some(b)) = (vertex[child.index()], vertex[parent.index()]) {
-                graph.add_edge(BoneLength::new(a, b, lengths[bone.index()], weight))?;
+                let mut e = BoneLength::new(a, b, lengths[bone.index()], p.terms.bone_length);
+                e.second_order = p.solver_bone_curvature;
+                graph.add_edge(e)?;
             }
         }
         Ok(())
@@ -451,7 +453,7 @@ impl Lifter {
             }
         }
         // The Waist has no parent bone; every other free joint has one.
-        Self::add_bones(&mut graph, &vertex, lengths, free, p.terms.bone_length)?;
+        Self::add_bones(&mut graph, &vertex, lengths, free, p)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
         let Extra { depth_orders, waist_prior, deeper_below } = extra(&mut graph, &v)?;
         let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
@@ -983,42 +985,56 @@ mod tests {
         assert!(apart[n * 95 / 100] < 0.02, "{:?}", &apart[n * 9 / 10..]);
     }
 
-    /// `solver_warm_damping` spares rejected LM steps on the synthetic walk
-    /// (1 191 cold, 832 warm), and the walk is lifted as well: its mean
-    /// root-relative joint error is 51.5 mm cold and 48.7 warm. The poses are
-    /// not the same: the damping decides where a solve that starts near the
-    /// meeting point of a bone's two depth solutions ends up.
-    #[test]
-    fn warm_damping_spares_rejected_steps() {
+    /// The synthetic walk (200 frames at 5 m) lifted with `params`: its
+    /// frames, their rejected LM steps summed over both stages, and its mean
+    /// root-relative joint error, metres.
+    fn walk_lifted(params: Params) -> (Vec<Frame>, usize, f64) {
         let camera = camera();
         let walk = crate::synthetic::motion(200, 5.0);
-        let lift = |warm| {
-            let params = Params { solver_warm_damping: warm, ..Params::default() };
-            let mut lifter = Lifter::new(camera, crate::synthetic::LENGTHS_M, params).unwrap();
-            walk.iter()
-                .map(|pose| lifter.lift(&crate::observe(&camera, &pose.positions_m)).unwrap())
-                .collect::<Vec<_>>()
-        };
-        let rejected = |frames: &[Frame]| -> usize {
-            let stages = frames.iter().map(|f| [f.diagnostics.legs, f.diagnostics.upper]);
-            stages.flatten().map(|s| s.rejected_steps).sum()
-        };
-        let error_m = |frames: &[Frame]| -> f64 {
-            let per_frame = frames.iter().zip(&walk).map(|(f, truth)| {
-                let Some(pose) = f.pose else { panic!("a gap in the walk") };
-                let (root, true_root) = (pose.get(Joint::Waist), truth.get(Joint::Waist));
-                let joints = Joint::ALL.iter();
-                let sum: f64 = joints
-                    .map(|&j| ((pose.get(j) - root) - (truth.get(j) - true_root)).norm())
-                    .sum();
-                sum / NUM_JOINTS as f64
-            });
-            per_frame.sum::<f64>() / frames.len() as f64
-        };
-        let (cold, warm) = (lift(None), lift(Some(0.25)));
-        let (r_cold, r_warm) = (rejected(&cold), rejected(&warm));
+        let mut lifter = Lifter::new(camera, crate::synthetic::LENGTHS_M, params).unwrap();
+        let frames: Vec<Frame> = walk
+            .iter()
+            .map(|pose| lifter.lift(&crate::observe(&camera, &pose.positions_m)).unwrap())
+            .collect();
+        let stages = frames.iter().map(|f| [f.diagnostics.legs, f.diagnostics.upper]);
+        let rejected = stages.flatten().map(|s| s.rejected_steps).sum();
+        let per_frame = frames.iter().zip(&walk).map(|(f, truth)| {
+            let Some(pose) = f.pose else { panic!("a gap in the walk") };
+            let (root, true_root) = (pose.get(Joint::Waist), truth.get(Joint::Waist));
+            let joints = Joint::ALL.iter();
+            let sum: f64 =
+                joints.map(|&j| ((pose.get(j) - root) - (truth.get(j) - true_root)).norm()).sum();
+            sum / NUM_JOINTS as f64
+        });
+        let error_m = per_frame.sum::<f64>() / frames.len() as f64;
+        (frames, rejected, error_m)
+    }
+
+    /// `solver_warm_damping` spares rejected LM steps on the synthetic walk
+    /// (1 145 cold, 749 warm), and the walk
+    /// is lifted as well: its mean root-relative joint error is 55.6 mm both
+    /// ways. The poses are not the same: the damping decides where a solve
+    /// that starts near the meeting point of a bone's two depth solutions
+    /// ends up.
+    #[test]
+    fn warm_damping_spares_rejected_steps() {
+        let (_, r_cold, e_cold) =
+            walk_lifted(Params { solver_warm_damping: None, ..Params::default() });
+        let (_, r_warm, e_warm) =
+            walk_lifted(Params { solver_warm_damping: Some(0.25), ..Params::default() });
         assert!(r_warm * 5 < r_cold * 4, "rejected steps: {r_cold} cold, {r_warm} warm");
-        let (e_cold, e_warm) = (error_m(&cold), error_m(&warm));
         assert!(e_warm < 1.05 * e_cold, "error: {e_cold} m cold, {e_warm} m warm");
+    }
+
+    /// `solver_bone_curvature` spares rejected LM steps on the synthetic walk
+    /// (749 without it, 379 with it), and the walk is lifted as well (55.6 mm
+    /// both ways).
+    #[test]
+    fn bone_curvature_spares_rejected_steps() {
+        let (_, r_off, e_off) = walk_lifted(Params::default());
+        let (_, r_on, e_on) =
+            walk_lifted(Params { solver_bone_curvature: true, ..Params::default() });
+        assert!(r_on * 3 < r_off * 2, "rejected steps: {r_off} without, {r_on} with");
+        assert!(e_on < 1.02 * e_off, "error: {e_off} m without, {e_on} m with");
     }
 }

@@ -155,6 +155,16 @@ pub struct Params {
     /// subject by more than a millimetre on Human3.6M (docs/results.md). Off in
     /// [`Params::paper`].
     pub solver_warm_damping: Option<f64>,
+    /// The stages' solves see each stretched bone's curvature (constraints'
+    /// `BoneLength::second_order`, Newton's term that Gauss–Newton drops), so
+    /// that a joint held off its bone's sphere by its keypoint does not
+    /// overshoot along its ray. It changes the steps, not the cost's minimum.
+    /// On clean 2D it is a speed option: streaming on Human3.6M's ground truth
+    /// 1.29 times as fast (a tenth as many rejected LM steps), as accurate
+    /// within half a millimetre. On the detections it is no faster and about
+    /// a millimetre worse on four subjects of five, which is why it is off
+    /// (docs/pipeline.md, "The bones' curvature"). Default: `false`.
+    pub solver_bone_curvature: bool,
     /// The warm start of a frame is the previous pose moved on by this fraction
     /// of its last change (a constant-velocity prediction; 0 is the paper's
     /// plain warm start). A limb that swings through the image plane, where its
@@ -310,6 +320,7 @@ impl Default for Params {
             max_iterations: 10,
             solver_rel_tol: 1e-3,
             solver_warm_damping: Some(0.25),
+            solver_bone_curvature: false,
             velocity_warm_start: 1.0,
             min_joints: 8,
             ray_initialization: true,

@@ -4,7 +4,7 @@
 use constraints::{
     BoneLength, DepthOrder, LegSuppression, Reprojection, ShoulderHipParallel, Softplus,
 };
-use graphopt::testing::check_jacobians;
+use graphopt::testing::{check_jacobians, check_second_order};
 use graphopt::{Edge, Graph, VertexId};
 use nalgebra::{Point2, Vector3};
 use proptest::prelude::*;
@@ -46,6 +46,23 @@ proptest! {
         prop_assume!((a - b).norm() > 1e-3);
         let (g, ids) = graph(&[a, b]);
         check(&BoneLength::new(ids[0], ids[1], 0.3, 1.0), &g)?;
+    }
+
+    /// A stretched bone's curvature is Newton's term; a compressed bone, or
+    /// one whose `second_order` is off, gives none (Gauss–Newton's alone).
+    #[test]
+    fn bone_length_second_order(a in point(), b in point(), ratio in 0.5..1.5f64, w in 0.1..100.0f64) {
+        let d = (a - b).norm();
+        prop_assume!(d > 1e-2);
+        let (g, ids) = graph(&[a, b]);
+        let mut bone = BoneLength::new(ids[0], ids[1], ratio * d, w);
+        prop_assert_eq!(check_second_order(&bone, &g, 1e-5), Ok(false));
+        bone.second_order = true;
+        let stretched = ratio < 1.0;
+        match check_second_order(&bone, &g, 1e-5) {
+            Ok(provided) => prop_assert_eq!(provided, stretched),
+            Err(m) => return Err(TestCaseError::fail(m.to_string())),
+        }
     }
 
     #[test]
