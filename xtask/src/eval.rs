@@ -91,7 +91,19 @@ fn parse(args: &[String]) -> Result<Options, String> {
         prior: None,
     };
     let mut it = args.iter();
+    // `--mode` and `--params` both set every parameter; the later would
+    // silently undo the earlier.
+    let mut parameters_from: Option<&str> = None;
     while let Some(a) = it.next() {
+        if matches!(a.as_str(), "--mode" | "--params") {
+            if let Some(first) = parameters_from.filter(|f| *f != a.as_str()) {
+                return Err(format!(
+                    "{a} and {first} both set every parameter: give one (for a mode with a \
+                     change, write the mode's values and the change into the --params file)"
+                ));
+            }
+            parameters_from = Some(a.as_str());
+        }
         let mut value = || it.next().cloned().ok_or(format!("{a} needs a value"));
         match a.as_str() {
             "--data" => o.data = PathBuf::from(value()?),
@@ -1456,6 +1468,23 @@ mod tests {
             Params::paper()
         );
         assert!(parse(&args(&["--data", "x", "--mode", "scene"])).is_err());
+        // Either order of --mode and --params would silently drop one of them.
+        let ron = std::env::temp_dir().join(format!("g2opose-parse-{}.ron", std::process::id()));
+        std::fs::write(&ron, "()").unwrap();
+        let ron = ron.to_str().unwrap();
+        assert_eq!(
+            parse(&args(&["--data", "x", "--params", ron])).unwrap().params,
+            Params::default()
+        );
+        for pair in [["--mode", "streaming", "--params", ron], ["--params", ron, "--mode", "paper"]]
+        {
+            let Err(e) = parse(&args(&[&["--data", "x"][..], &pair[..]].concat())) else {
+                panic!("{pair:?} accepted");
+            };
+            assert!(e.contains("both set every parameter"), "{e}");
+        }
+        std::fs::remove_file(ron).unwrap();
+        assert!(parse(&args(&["--data", "x", "--mode", "paper", "--mode", "streaming"])).is_ok());
         assert_eq!(
             parse(&args(&["--data", "x", "--mode", "streaming"])).unwrap().params,
             Params::streaming()

@@ -56,11 +56,15 @@ tasks:
   check-report REPORT.json
            fail if an eval report misses a key or holds a non-finite number
   eval     --data DIR [--subjects S1,S5] [--actions A,B] [--input gt|gt-pinhole|sh|noise:SIGMA]
-           [--params P.ron] [--quick] [--report OUT.json]
+           [--mode clip|streaming|paper | --params P.ron] [--per-clip] [--lag SECONDS]
+           [--prior others|off] [--quick] [--report OUT.json]
            [--ablation] [--depth-range] [--initial-depth] [--all-figures]
            [--gt-lengths] [--gt-init] [--oracle-branches] [--oracle-only JOINTS]
-           [--oracle-depth] [--print-lengths]
+           [--oracle-depth] [--oracle-floor DEGREES] [--print-lengths]
            lift Human3.6M and print the paper's tables beside ours (Markdown);
+           --mode or --params (not both) sets every parameter; --per-clip runs
+           Step 1 on each sequence-camera alone, as `g2opose lift` does;
+           --lag smooths with a fixed lag instead of over the whole clip;
            --report writes OUT.json, OUT.md and OUT-*.svg plots;
            --ablation (Figure 16), --depth-range (Figure 17), --initial-depth
            (Figure 18) add the paper's figures; --oracle-branches scores every
