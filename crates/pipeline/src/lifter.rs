@@ -986,9 +986,9 @@ mod tests {
     }
 
     /// The synthetic walk (200 frames at 5 m) lifted with `params`: its
-    /// frames, their rejected LM steps summed over both stages, and its mean
-    /// root-relative joint error, metres.
-    fn walk_lifted(params: Params) -> (Vec<Frame>, usize, f64) {
+    /// rejected LM steps summed over both stages, and its mean root-relative
+    /// joint error, metres.
+    fn walk_lifted(params: Params) -> (usize, f64) {
         let camera = camera();
         let walk = crate::synthetic::motion(200, 5.0);
         let mut lifter = Lifter::new(camera, crate::synthetic::LENGTHS_M, params).unwrap();
@@ -1007,20 +1007,19 @@ mod tests {
             sum / NUM_JOINTS as f64
         });
         let error_m = per_frame.sum::<f64>() / frames.len() as f64;
-        (frames, rejected, error_m)
+        (rejected, error_m)
     }
 
     /// `solver_warm_damping` spares rejected LM steps on the synthetic walk
-    /// (1 145 cold, 749 warm), and the walk
-    /// is lifted as well: its mean root-relative joint error is 55.6 mm both
-    /// ways. The poses are not the same: the damping decides where a solve
-    /// that starts near the meeting point of a bone's two depth solutions
-    /// ends up.
+    /// (1 145 cold, 749 warm), and the walk is lifted as well: its mean
+    /// root-relative joint error is 55.6 mm both ways. The poses are not the
+    /// same: the damping decides where a solve that starts near the meeting
+    /// point of a bone's two depth solutions ends up.
     #[test]
     fn warm_damping_spares_rejected_steps() {
-        let (_, r_cold, e_cold) =
+        let (r_cold, e_cold) =
             walk_lifted(Params { solver_warm_damping: None, ..Params::default() });
-        let (_, r_warm, e_warm) =
+        let (r_warm, e_warm) =
             walk_lifted(Params { solver_warm_damping: Some(0.25), ..Params::default() });
         assert!(r_warm * 5 < r_cold * 4, "rejected steps: {r_cold} cold, {r_warm} warm");
         assert!(e_warm < 1.05 * e_cold, "error: {e_cold} m cold, {e_warm} m warm");
@@ -1031,9 +1030,8 @@ mod tests {
     /// both ways).
     #[test]
     fn bone_curvature_spares_rejected_steps() {
-        let (_, r_off, e_off) = walk_lifted(Params::default());
-        let (_, r_on, e_on) =
-            walk_lifted(Params { solver_bone_curvature: true, ..Params::default() });
+        let (r_off, e_off) = walk_lifted(Params::default());
+        let (r_on, e_on) = walk_lifted(Params { solver_bone_curvature: true, ..Params::default() });
         assert!(r_on * 3 < r_off * 2, "rejected steps: {r_off} without, {r_on} with");
         assert!(e_on < 1.02 * e_off, "error: {e_off} m without, {e_on} m with");
     }
