@@ -780,6 +780,7 @@ fn finish_view(
                 &mut frames,
                 view.fps,
                 params.clip_smoothing_s,
+                params.clip_smoothing_outliers,
                 lengths,
             ),
         }
@@ -1034,7 +1035,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 16] = [
+    let beyond: [(&'static str, TakeFromBase); 17] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1045,6 +1046,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+prior", |p, b| p.proportion_prior = b.proportion_prior),
         ("+exact", |p, b| p.exact_bone_lengths = b.exact_bone_lengths),
         ("+smooth", |p, b| p.clip_smoothing_s = b.clip_smoothing_s),
+        ("+robust", |p, b| p.clip_smoothing_outliers = b.clip_smoothing_outliers),
         ("+smooth 2D", |p, b| p.keypoint_smoothing_s = b.keypoint_smoothing_s),
         ("+backward", |p, b| p.both_directions = b.both_directions),
         ("+depth", |p, b| {
@@ -1297,6 +1299,7 @@ mod tests {
                 "+bounds",
                 "+exact",
                 "+smooth",
+                "+robust",
                 "+smooth 2D",
                 "+backward",
                 "+depth",

@@ -420,7 +420,13 @@ pub(crate) fn lift(
     }
     // A file is a whole clip: smooth it (Params::clip_smoothing_s); stills are not.
     if !input.stills {
-        pipeline::scene::smooth_clip(&mut out, fps, params.clip_smoothing_s, &lengths);
+        pipeline::scene::smooth_clip(
+            &mut out,
+            fps,
+            params.clip_smoothing_s,
+            params.clip_smoothing_outliers,
+            &lengths,
+        );
     }
 
     // Scale about the camera centre: the projection is unchanged.

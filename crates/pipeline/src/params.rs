@@ -86,6 +86,20 @@ pub struct Params {
     /// than no smoothing on every tuning subject and input (docs/pipeline.md).
     /// Default: 0.2.
     pub clip_smoothing_s: f64,
+    /// The whole-clip smoothing's robust average ([`crate::scene::smooth_clip`]):
+    /// each joint's average over its window gives less weight to the frames
+    /// where the joint lies far from it, by Cauchy weights whose scale is this
+    /// many times the clip's residual scale
+    /// ([`crate::scene::residual_scale_m`]: the median distance of a
+    /// root-relative joint from its plain average, over 1.538). A limb on its
+    /// mirrored depth branch in a few frames of a window is then not averaged
+    /// into the frames around them. Large multiples leave everything but such
+    /// flips to the plain average; the scale follows the clip, so a jittery
+    /// lift is averaged about as before. `None` is the plain Gaussian average.
+    /// Not in the paper. Chosen leaving subjects out on Human3.6M
+    /// (docs/pipeline.md): ground truth 71.5 -> 71.0 mm, the detections
+    /// +0.1. Default: 40.
+    pub clip_smoothing_outliers: Option<f64>,
     /// For whole clips: the standard deviation, seconds, of the Gaussian window
     /// of [`crate::scene::smooth_keypoints`], which callers run over a jittery
     /// 2D clip before Step 1 and the lift ([`crate::scene::prepare_keypoints`]).
@@ -306,6 +320,7 @@ impl Default for Params {
             thigh_reach_quantile: Some(0.99),
             exact_bone_lengths: true,
             clip_smoothing_s: 0.2,
+            clip_smoothing_outliers: Some(40.0),
             keypoint_smoothing_s: 0.1,
             keypoint_jitter_px: 3.0,
             both_directions: true,
@@ -403,6 +418,7 @@ impl Params {
         p.thigh_reach_quantile = None;
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
+        p.clip_smoothing_outliers = None;
         p.keypoint_smoothing_s = 0.0;
         p.both_directions = false;
         p.depth_window_s = 0.0;
@@ -476,6 +492,9 @@ impl Params {
         }
         if !(self.clip_smoothing_s.is_finite() && (0.0..=10.0).contains(&self.clip_smoothing_s)) {
             return bad("clip_smoothing_s", "must be between 0 and 10 seconds");
+        }
+        if self.clip_smoothing_outliers.is_some_and(|k| !(k.is_finite() && k > 0.0)) {
+            return bad("clip_smoothing_outliers", "must be a positive number");
         }
         if !(self.keypoint_smoothing_s.is_finite()
             && (0.0..=10.0).contains(&self.keypoint_smoothing_s))

@@ -190,10 +190,18 @@ pub fn exact_lengths(pose: &mut Pose3, lengths: &[f64; skeleton::NUM_BONES]) {
     }
 }
 
-/// Whole-clip smoothing, for files (not the streaming lifter): each frame's
-/// root and root-relative joints become their Gaussian-weighted average over
-/// the frames within `2 sigma_s` of it (`sigma_s` seconds at `fps`), then each
-/// bone is set back to its length along its smoothed direction, parent first.
+/// Smooths a lifted clip in place: each posed frame's root and root-relative
+/// joints become their Gaussian-weighted average (standard deviation `sigma_s`
+/// seconds at `fps`) over the frames within `2 sigma_s` of it, then each bone
+/// is set back to its length along its smoothed direction, parent first.
+///
+/// With `outliers` (`Params::clip_smoothing_outliers`) the average is robust:
+/// each joint's, by three reweightings with Cauchy weights
+/// `w / (1 + (r / c)^2)`, `r` the joint's distance from its current average
+/// and `c` that multiple of the clip's residual scale ([`residual_scale_m`]).
+/// A frame whose limb took the other depth branch is then not averaged into
+/// its neighbours, while scatter at the clip's own scale is averaged as
+/// before.
 ///
 /// A run of frames ends at a gap and at a re-initialized frame (a jump or a
 /// fresh start: another person, or a cut), so no average spans two runs.
@@ -205,10 +213,63 @@ pub fn smooth_clip(
     frames: &mut [crate::Frame],
     fps: f64,
     sigma_s: f64,
+    outliers: Option<f64>,
     lengths: &[f64; skeleton::NUM_BONES],
 ) {
     let Some(weights) = gaussian(fps, sigma_s) else { return };
-    // Runs of consecutive posed frames.
+    let scale = outliers.and_then(|k| residual_scale(frames, &weights).map(|s| k * s));
+    for run in runs(frames) {
+        smooth_run(&mut frames[run], &weights, scale, lengths);
+    }
+}
+
+/// The lifted clip's residual scale under the Gaussian smoothing of
+/// [`smooth_clip`] at `sigma_s`, metres: the median, over every root-relative
+/// joint of every posed frame, of its distance from its plain average over the
+/// frame's window (within its run), divided by 1.538, the median norm of a
+/// standard 3D Gaussian: isotropic scatter of `s` per coordinate on each
+/// root-relative joint reads about `s`, and scatter of `s` on every joint, the
+/// root's too, about 1.34 `s`. `None` when smoothing is off or no frame is
+/// posed.
+pub fn residual_scale_m(frames: &[crate::Frame], fps: f64, sigma_s: f64) -> Option<f64> {
+    residual_scale(frames, &gaussian(fps, sigma_s)?)
+}
+
+/// [`residual_scale_m`] with the window's weights.
+fn residual_scale(frames: &[crate::Frame], weights: &[f64]) -> Option<f64> {
+    let reach = weights.len() - 1;
+    let mut r = Vec::new();
+    for run in runs(frames) {
+        let poses: Vec<Pose3> = frames[run].iter().filter_map(|f| f.pose).collect();
+        for (i, p) in poses.iter().enumerate() {
+            let window = &poses[i.saturating_sub(reach)..(i + reach + 1).min(poses.len())];
+            let first = i.saturating_sub(reach);
+            for j in 1..skeleton::NUM_JOINTS {
+                let (mut acc, mut total) = (Vector3::zeros(), 0.0);
+                for (k, q) in window.iter().enumerate() {
+                    let w = weights[(first + k).abs_diff(i)];
+                    acc += w * (q.positions_m[j] - q.positions_m[0]);
+                    total += w;
+                }
+                r.push(((p.positions_m[j] - p.positions_m[0]) - acc / total).norm());
+            }
+        }
+    }
+    if r.is_empty() {
+        return None;
+    }
+    let mid = r.len() / 2;
+    let (_, m, _) = r.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(*m / MEDIAN_NORM_3D)
+}
+
+/// The median norm of a 3D standard Gaussian vector (the square root of the
+/// chi-square median with 3 degrees of freedom, 2.366).
+const MEDIAN_NORM_3D: f64 = 1.538;
+
+/// The runs of consecutive posed frames of `frames` ([`same_run`]), in order.
+fn runs(frames: &[crate::Frame]) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
     let mut start = 0;
     while start < frames.len() {
         if frames[start].pose.is_none() {
@@ -219,9 +280,10 @@ pub fn smooth_clip(
         while end < frames.len() && same_run(&frames[end - 1], &frames[end]) {
             end += 1;
         }
-        smooth_run(&mut frames[start..end], &weights, lengths);
+        out.push(start..end);
         start = end;
     }
+    out
 }
 
 /// Smooths a whole 2D clip before it is lifted: each detected keypoint moves
@@ -328,8 +390,14 @@ fn gaussian(fps: f64, sigma_s: f64) -> Option<Vec<f64>> {
     Some((0..=reach).map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp()).collect())
 }
 
-/// [`smooth_clip`] over one run of posed frames.
-fn smooth_run(run: &mut [crate::Frame], weights: &[f64], lengths: &[f64; skeleton::NUM_BONES]) {
+/// [`smooth_clip`] over one run of posed frames, robust at Cauchy scale
+/// `outlier_m` when given.
+fn smooth_run(
+    run: &mut [crate::Frame],
+    weights: &[f64],
+    outlier_m: Option<f64>,
+    lengths: &[f64; skeleton::NUM_BONES],
+) {
     let poses: Vec<Pose3> = run.iter().filter_map(|f| f.pose).collect();
     let reach = weights.len() - 1;
     for (i, f) in run.iter_mut().enumerate() {
@@ -337,8 +405,57 @@ fn smooth_run(run: &mut [crate::Frame], weights: &[f64], lengths: &[f64; skeleto
         let lo = i.saturating_sub(reach);
         let hi = (i + reach + 1).min(poses.len());
         let window = (lo..hi).map(|k| (weights[k.abs_diff(i)], &poses[k]));
-        pose.positions_m = weighted_pose(window, lengths);
+        pose.positions_m = match outlier_m {
+            Some(c) if c > 0.0 => robust_pose(window, c, lengths),
+            _ => weighted_pose(window, lengths),
+        };
     }
+}
+
+/// Reweightings of [`robust_pose`]'s Cauchy average.
+const ROBUST_ITERATIONS: usize = 3;
+
+/// [`weighted_pose`] with each joint's average (the root's, and each other
+/// joint's relative to the root) made robust: from the plain average, each
+/// pose's weight for the joint is divided by `1 + (r / c)^2`, `r` its distance
+/// from the current average, [`ROBUST_ITERATIONS`] times.
+fn robust_pose<'a>(
+    window: impl Iterator<Item = (f64, &'a Pose3)> + Clone,
+    c: f64,
+    lengths: &[f64; skeleton::NUM_BONES],
+) -> [Point3<f64>; skeleton::NUM_JOINTS] {
+    let relative = |q: &Pose3, j: usize| match j {
+        0 => q.positions_m[0].coords,
+        _ => q.positions_m[j] - q.positions_m[0],
+    };
+    let Some((_, &first)) = window.clone().next() else {
+        return [Point3::origin(); skeleton::NUM_JOINTS];
+    };
+    let mut average = [Vector3::zeros(); skeleton::NUM_JOINTS];
+    for (j, a) in average.iter_mut().enumerate() {
+        let mean = |weight: &dyn Fn(&Vector3<f64>) -> f64| {
+            let (mut acc, mut total) = (Vector3::zeros(), 0.0);
+            for (w, q) in window.clone() {
+                let y = relative(q, j);
+                let w = w * weight(&y);
+                acc += w * y;
+                total += w;
+            }
+            (total > 0.0).then(|| acc / total)
+        };
+        let Some(mut m) = mean(&|_| 1.0) else { return weighted_pose(window, lengths) };
+        for _ in 0..ROBUST_ITERATIONS {
+            let at = m;
+            m = mean(&|y| 1.0 / (1.0 + ((y - at).norm() / c).powi(2))).unwrap_or(at);
+        }
+        *a = m;
+    }
+    let mut smoothed = [Point3::from(average[0]); skeleton::NUM_JOINTS];
+    for (s, a) in smoothed.iter_mut().zip(&average).skip(1) {
+        *s = Point3::from(average[0] + a);
+    }
+    to_lengths(&mut smoothed, &first, lengths);
+    smoothed
 }
 
 /// The weighted average of the root and of the root-relative joints of the
@@ -368,6 +485,17 @@ fn weighted_pose<'a>(
     for (s, a) in smoothed.iter_mut().zip(&acc).skip(1) {
         *s = Point3::from(root + a / total);
     }
+    to_lengths(&mut smoothed, &first, lengths);
+    smoothed
+}
+
+/// Sets every bone of `smoothed`, parent first, to its length along its
+/// direction (a degenerate direction takes `first`'s).
+fn to_lengths(
+    smoothed: &mut [Point3<f64>; skeleton::NUM_JOINTS],
+    first: &Pose3,
+    lengths: &[f64; skeleton::NUM_BONES],
+) {
     for j in &Joint::ALL[1..] {
         let (Some(parent), Some(bone)) = (j.parent(), j.bone()) else { continue };
         let d = smoothed[j.index()] - smoothed[parent.index()];
@@ -378,7 +506,6 @@ fn weighted_pose<'a>(
                 smoothed[parent.index()] + direction * (lengths[bone.index()] / norm);
         }
     }
-    smoothed
 }
 
 /// Fixed-lag smoothing for streams: each frame pushed comes back `lag` frames

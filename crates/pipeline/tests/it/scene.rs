@@ -188,7 +188,7 @@ fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
             / frames.len() as f64
     };
     let noisy = error(&frames);
-    pipeline::scene::smooth_clip(&mut frames, fps, 0.1, &lengths);
+    pipeline::scene::smooth_clip(&mut frames, fps, 0.1, None, &lengths);
     let smooth = error(&frames);
     assert!(smooth < 0.6 * noisy, "smoothed {smooth} m against noisy {noisy} m");
     for f in &frames {
@@ -208,7 +208,7 @@ fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
         clip.push(f);
     }
     let before = clip.clone();
-    pipeline::scene::smooth_clip(&mut clip, fps, 0.5, &lengths);
+    pipeline::scene::smooth_clip(&mut clip, fps, 0.5, None, &lengths);
     for (x, y) in clip.iter().zip(&before) {
         match (x.pose, y.pose) {
             (Some(p), Some(q)) => {
@@ -222,8 +222,100 @@ fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
     }
     // Off: unchanged.
     let mut same = before.clone();
-    pipeline::scene::smooth_clip(&mut same, fps, 0.0, &lengths);
+    pipeline::scene::smooth_clip(&mut same, fps, 0.0, None, &lengths);
     assert_eq!(same, before);
+}
+
+/// The other solution of `child`'s ray at its bone's length from its parent:
+/// the limb on its mirrored depth branch.
+fn mirrored(pose: &mut Pose3, child: Joint) -> f64 {
+    let parent = child.parent().unwrap();
+    let (c, p) = (pose.get(child), pose.get(parent));
+    let u = c.coords.normalize();
+    let t = 2.0 * u.dot(&p.coords) - c.coords.norm();
+    let moved = Point3::from(t * u);
+    pose.positions_m[child.index()] = moved;
+    (moved - c).norm()
+}
+
+/// A forearm on its mirrored branch for three frames: the plain average
+/// spreads the flip over the frames around it, the robust one keeps most of it
+/// out; and without a flip the two agree within a millimetre.
+#[test]
+fn robust_clip_smoothing_keeps_a_flipped_limb_out_of_the_frames_around_it() {
+    let fps = 50.0;
+    let truth = synthetic::motion(300, 5.0);
+    let lengths = synthetic::LENGTHS_M;
+    let outliers = Params::default().clip_smoothing_outliers;
+    assert!(outliers.is_some());
+    let clean = jittered(&truth, 0.001, 3);
+    let wrist = Joint::LeftWrist;
+    // Three frames where the mirrored wrist lies at least 35 cm from the true one.
+    let far = |k: usize| mirrored(&mut truth[k].clone(), wrist) > 0.35;
+    let start = (20..280).find(|&k| (k..k + 3).all(far)).expect("a forearm out of the image plane");
+    let mut flipped = clean.clone();
+    for f in &mut flipped[start..start + 3] {
+        mirrored(f.pose.as_mut().unwrap(), wrist);
+    }
+    let around: Vec<usize> = (start - 10..start).chain(start + 3..start + 13).collect();
+    let wrist_error = |frames: &[pipeline::Frame]| {
+        around
+            .iter()
+            .map(|&k| (frames[k].pose.unwrap().get(wrist) - truth[k].get(wrist)).norm())
+            .sum::<f64>()
+            / around.len() as f64
+    };
+    let smoothed = |frames: &[pipeline::Frame], outliers: Option<f64>| {
+        let mut out = frames.to_vec();
+        pipeline::scene::smooth_clip(&mut out, fps, 0.2, outliers, &lengths);
+        out
+    };
+    let unflipped = wrist_error(&smoothed(&clean, None));
+    let added = |outliers| wrist_error(&smoothed(&flipped, outliers)) - unflipped;
+    let (plain, robust, strict) = (added(None), added(outliers), added(Some(5.0)));
+    let mm = |x: f64| format!("{:.1} mm", 1e3 * x);
+    assert!(plain > 0.01, "the flip adds only {} to the frames around it", mm(plain));
+    // The default multiple only trims a flip; a small one takes most of it out.
+    assert!(robust < 0.9 * plain, "robust {} against plain {}", mm(robust), mm(plain));
+    assert!(strict < 0.5 * plain, "5 times the scale {} against plain {}", mm(strict), mm(plain));
+    // Without a flip: bones whole, and no farther from the truth (the swinging
+    // ankles' frames far from their average are trimmed too, which follows
+    // the swing a little better).
+    let error = |frames: &[pipeline::Frame]| {
+        let (mut sum, mut worst) = (0.0, 0.0f64);
+        for (f, t) in frames.iter().zip(&truth) {
+            let p = f.pose.unwrap();
+            for j in Joint::ALL {
+                let e = (p.get(j) - p.get(Joint::Waist)) - (t.get(j) - t.get(Joint::Waist));
+                sum += e.norm();
+                worst = worst.max(e.norm());
+            }
+        }
+        (sum / (15 * frames.len()) as f64, worst)
+    };
+    let (plain, robust) = (smoothed(&clean, None), smoothed(&clean, outliers));
+    let (e_plain, e_robust) = (error(&plain), error(&robust));
+    assert!(e_robust.0 <= e_plain.0, "{} against {}", mm(e_robust.0), mm(e_plain.0));
+    for f in &robust {
+        for (got, want) in f.pose.unwrap().bone_lengths_m().iter().zip(&lengths) {
+            assert!((got - want).abs() < 1e-9);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+    /// The residual scale of a still pose under Gaussian scatter of `sigma`
+    /// on every joint reads about 1.34 `sigma`: the joints are root-relative,
+    /// so their scatter is the root's and their own (`sqrt 2`), a little less
+    /// since each frame is in its own average.
+    #[test]
+    fn the_residual_scale_reads_the_scatter(sigma in 0.002f64..0.05, seed in 0u64..1000) {
+        let still = vec![synthetic::frame(0, 5.0); 400];
+        let frames = jittered(&still, sigma, seed);
+        let s = pipeline::scene::residual_scale_m(&frames, 50.0, 0.1).unwrap();
+        prop_assert!((1.25 * sigma..1.42 * sigma).contains(&s), "{s} for {sigma}");
+    }
 }
 
 #[test]
@@ -234,7 +326,7 @@ fn fixed_lag_smoothing_delays_by_its_lag_and_matches_the_clip_when_the_lag_cover
     frames[80].pose = None;
     frames[81].diagnostics.reinitialized = true;
     let mut clip = frames.clone();
-    pipeline::scene::smooth_clip(&mut clip, fps, 0.1, &lengths);
+    pipeline::scene::smooth_clip(&mut clip, fps, 0.1, None, &lengths);
     for lag in [0usize, 3, 10, 25] {
         let mut s = pipeline::scene::FixedLag::new(fps, 0.1, lag, lengths);
         let mut out = Vec::new();
