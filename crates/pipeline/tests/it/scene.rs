@@ -208,16 +208,21 @@ fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
         clip.push(f);
     }
     let before = clip.clone();
-    pipeline::scene::smooth_clip(&mut clip, fps, 0.5, None, &lengths);
-    for (x, y) in clip.iter().zip(&before) {
-        match (x.pose, y.pose) {
-            (Some(p), Some(q)) => {
-                for j in Joint::ALL {
-                    assert!((p.get(j) - q.get(j)).norm() < 1e-6, "{j:?} moved");
+    // Plain and robust: a still clip has no residual scale, and the robust
+    // average falls back to the plain one.
+    for outliers in [None, Some(40.0)] {
+        let mut clip = clip.clone();
+        pipeline::scene::smooth_clip(&mut clip, fps, 0.5, outliers, &lengths);
+        for (x, y) in clip.iter().zip(&before) {
+            match (x.pose, y.pose) {
+                (Some(p), Some(q)) => {
+                    for j in Joint::ALL {
+                        assert!((p.get(j) - q.get(j)).norm() < 1e-6, "{j:?} moved");
+                    }
                 }
+                (None, None) => {}
+                _ => panic!("a gap changed"),
             }
-            (None, None) => {}
-            _ => panic!("a gap changed"),
         }
     }
     // Off: unchanged.
