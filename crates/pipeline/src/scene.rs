@@ -242,12 +242,11 @@ fn residual_scale(frames: &[crate::Frame], weights: &[f64]) -> Option<f64> {
     for run in runs(frames) {
         let poses: Vec<Pose3> = frames[run].iter().filter_map(|f| f.pose).collect();
         for (i, p) in poses.iter().enumerate() {
-            let window = &poses[i.saturating_sub(reach)..(i + reach + 1).min(poses.len())];
-            let first = i.saturating_sub(reach);
+            let (lo, hi) = (i.saturating_sub(reach), (i + reach + 1).min(poses.len()));
             for j in 1..skeleton::NUM_JOINTS {
                 let (mut acc, mut total) = (Vector3::zeros(), 0.0);
-                for (k, q) in window.iter().enumerate() {
-                    let w = weights[(first + k).abs_diff(i)];
+                for (k, q) in poses.iter().enumerate().take(hi).skip(lo) {
+                    let w = weights[k.abs_diff(i)];
                     acc += w * (q.positions_m[j] - q.positions_m[0]);
                     total += w;
                 }

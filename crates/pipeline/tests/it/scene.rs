@@ -231,21 +231,20 @@ fn clip_smoothing_takes_out_jitter_and_keeps_bones_and_runs() {
     assert_eq!(same, before);
 }
 
-/// The other solution of `child`'s ray at its bone's length from its parent:
-/// the limb on its mirrored depth branch.
+/// `child` moved to its dual point (the other solution of its ray at its
+/// bone's length from its parent: the limb on its mirrored depth branch); how
+/// far it moved.
 fn mirrored(pose: &mut Pose3, child: Joint) -> f64 {
-    let parent = child.parent().unwrap();
-    let (c, p) = (pose.get(child), pose.get(parent));
-    let u = c.coords.normalize();
-    let t = 2.0 * u.dot(&p.coords) - c.coords.norm();
-    let moved = Point3::from(t * u);
+    let (c, p) = (pose.get(child), pose.get(child.parent().unwrap()));
+    let moved = dual_point(&c, &p).unwrap_or(c);
     pose.positions_m[child.index()] = moved;
     (moved - c).norm()
 }
 
 /// A forearm on its mirrored branch for three frames: the plain average
-/// spreads the flip over the frames around it, the robust one keeps most of it
-/// out; and without a flip the two agree within a millimetre.
+/// spreads the flip over the frames around it, the robust one trims it (a
+/// small multiple takes most of it out); without a flip the robust one is no
+/// farther from the truth, with the bones whole.
 #[test]
 fn robust_clip_smoothing_keeps_a_flipped_limb_out_of_the_frames_around_it() {
     let fps = 50.0;
@@ -287,20 +286,19 @@ fn robust_clip_smoothing_keeps_a_flipped_limb_out_of_the_frames_around_it() {
     // ankles' frames far from their average are trimmed too, which follows
     // the swing a little better).
     let error = |frames: &[pipeline::Frame]| {
-        let (mut sum, mut worst) = (0.0, 0.0f64);
+        let mut sum = 0.0;
         for (f, t) in frames.iter().zip(&truth) {
             let p = f.pose.unwrap();
             for j in Joint::ALL {
                 let e = (p.get(j) - p.get(Joint::Waist)) - (t.get(j) - t.get(Joint::Waist));
                 sum += e.norm();
-                worst = worst.max(e.norm());
             }
         }
-        (sum / (15 * frames.len()) as f64, worst)
+        sum / (15 * frames.len()) as f64
     };
     let (plain, robust) = (smoothed(&clean, None), smoothed(&clean, outliers));
     let (e_plain, e_robust) = (error(&plain), error(&robust));
-    assert!(e_robust.0 <= e_plain.0, "{} against {}", mm(e_robust.0), mm(e_plain.0));
+    assert!(e_robust <= e_plain, "{} against {}", mm(e_robust), mm(e_plain));
     for f in &robust {
         for (got, want) in f.pose.unwrap().bone_lengths_m().iter().zip(&lengths) {
             assert!((got - want).abs() < 1e-9);
