@@ -87,6 +87,15 @@ pub struct Params {
     pub trust_radius: Option<f64>,
     /// Default: [`LinearSolver::Auto`].
     pub linear_solver: LinearSolver,
+    /// LM: linearize the step after which a solve stops, so that a state whose
+    /// Jacobian is not finite is rejected as one whose residual is not
+    /// (default: `true`). Nothing else uses that linearization. With `false`
+    /// the step is accepted on its cost alone, and the state returned may have
+    /// a non-finite Jacobian, which the next solve from it reports at iteration
+    /// 0. For short warm-started solves it is a large share of the work: one
+    /// linearization in three of the pose lifter's, whose edges have finite
+    /// Jacobians wherever their residuals are finite (docs/benchmarks.md).
+    pub check_final_jacobians: bool,
 }
 
 impl Default for Params {
@@ -103,6 +112,7 @@ impl Default for Params {
             max_rejections: 10,
             trust_radius: None,
             linear_solver: LinearSolver::Auto,
+            check_final_jacobians: true,
         }
     }
 }
@@ -483,25 +493,48 @@ impl Workspace {
                 // the lifter's solves; docs/benchmarks.md). The system of the
                 // state before is kept, in case the linearization fails.
                 self.save_and_apply(graph);
-                if let Some(new_cost) = self.cost(graph) {
+                if let Some((new_chi2, new_cost)) = self.cost(graph) {
                     let rho = (cost - new_cost) / predicted;
                     if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
-                        self.swap_system();
-                        if let Ok((new_chi2, new_cost)) = self.linearize(graph, iteration) {
-                            let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                        let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                        // Unless asked to check its Jacobians, a step after
+                        // which the solve stops is not linearized: nothing
+                        // would use its system.
+                        let last = if gain < params.rel_cost_tol {
+                            Some(Termination::RelativeCost)
+                        } else if new_cost <= params.abs_cost_tol {
+                            Some(Termination::AbsoluteCost)
+                        } else if iteration >= params.max_iterations {
+                            Some(Termination::MaxIterations)
+                        } else {
+                            None
+                        };
+                        let skip = last.is_some() && !params.check_final_jacobians;
+                        let linearized = if skip {
+                            Some((new_chi2, new_cost))
+                        } else {
+                            self.swap_system();
+                            let l = self.linearize(graph, iteration).ok();
+                            if l.is_none() {
+                                // A non-finite Jacobian: the step is rejected after all.
+                                self.swap_system();
+                            }
+                            l
+                        };
+                        if let Some((new_chi2, new_cost)) = linearized {
                             report.accepted_lambda.get_or_insert(lambda);
                             lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
                             nu = 2.0;
                             x_norm += step_norm;
                             accepted = true;
                             (chi2, cost) = (new_chi2, new_cost);
-                            if gain < params.rel_cost_tol {
-                                stop = Some(Termination::RelativeCost);
+                            // Linearized, the state is checked as before every
+                            // iteration: its gradient first.
+                            if skip || last == Some(Termination::RelativeCost) {
+                                stop = last;
                             }
                             break;
                         }
-                        // A non-finite Jacobian: the step is rejected after all.
-                        self.swap_system();
                     }
                 }
                 // Rejected (or not finite): back to the previous state, whose
@@ -792,20 +825,21 @@ impl Workspace {
         }
     }
 
-    /// The cost at the graph's state, summed as [`Workspace::linearize`] sums
+    /// The `(chi2, cost)` at the graph's state, summed as [`Workspace::linearize`] sums
     /// it (both through [`weighted_residual`], so the two agree to the bit),
     /// without the Jacobians; `None` if a residual is not finite.
-    fn cost(&mut self, graph: &Graph) -> Option<f64> {
-        let mut cost = 0.0;
+    fn cost(&mut self, graph: &Graph) -> Option<(f64, f64)> {
+        let (mut chi2, mut cost) = (0.0, 0.0);
         for &e in &self.active_edges {
             let e = e as usize;
             let edge = &*graph.edges[e];
             let dim = edge.dim();
             let (r, wr) = (&mut self.residual[..dim], &mut self.weighted[..dim]);
             let s = weighted_residual(edge, &Vertices::new(&graph.values), r, wr)?;
+            chi2 += s;
             cost += robustify(graph.kernels[e].as_ref(), s).0;
         }
-        Some(cost)
+        Some((chi2, cost))
     }
 
     /// Swaps the linear system (`blocks`, `diag`, `gradient`) with the saved

@@ -312,6 +312,11 @@ impl Lifter {
         let solver = graphopt::Params {
             max_iterations: params.max_iterations,
             rel_cost_tol: params.solver_rel_tol,
+            // The lifter's edges have finite Jacobians wherever their residuals
+            // are, and a solve that fails is retried from a fresh start, so
+            // the step a solve stops at is not linearized only to check them:
+            // a third of the linearizations on clean 2D (docs/benchmarks.md).
+            check_final_jacobians: false,
             ..graphopt::Params::default()
         };
         let depth_m = params.supposed_depth_m;

@@ -672,3 +672,75 @@ fn an_edges_second_order_changes_the_steps_not_the_optimum() {
         }
     }
 }
+
+/// [`Atan`], counting its Jacobian evaluations (one per linearization).
+#[derive(Debug)]
+struct CountedAtan {
+    atan: Atan,
+    jacobians: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+}
+
+impl Edge for CountedAtan {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[VertexId] {
+        self.atan.vertices()
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        self.atan.residual(v, out);
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        self.jacobians.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.atan.jacobians(v, jac)
+    }
+}
+
+proptest! {
+    /// Without `check_final_jacobians`, LM takes the same steps to the same
+    /// state, cost and report, and linearizes once less: the step it stops
+    /// after is accepted on its cost alone.
+    #[test]
+    fn unchecked_final_step_is_the_same_solve_linearized_once_less(
+        n in 2usize..6,
+        seed in 0u64..1000,
+        noise in 0.01f64..0.1,
+        rel_cost_tol in prop_oneof![Just(1e-3), Just(1e-6)],
+    ) {
+        let checked = Params { rel_cost_tol, ..Params::default() };
+        let unchecked = Params { check_final_jacobians: false, ..checked.clone() };
+        let mut a = se2_grid(n, n + 1, noise, noise / 5.0, seed);
+        let mut b = se2_grid(n, n + 1, noise, noise / 5.0, seed);
+        let ra = optimize(&mut a.graph, &checked).unwrap();
+        let rb = optimize(&mut b.graph, &unchecked).unwrap();
+        prop_assert_eq!(ra.termination, Termination::RelativeCost);
+        prop_assert_eq!(ra.termination, rb.termination);
+        prop_assert_eq!(ra.iterations, rb.iterations);
+        prop_assert_eq!(ra.rejected_steps, rb.rejected_steps);
+        prop_assert_eq!(ra.final_chi2, rb.final_chi2);
+        prop_assert_eq!(ra.final_cost, rb.final_cost);
+        for (&x, &y) in a.ids.iter().zip(&b.ids) {
+            prop_assert_eq!(a.graph.vertex::<Se2>(x), b.graph.vertex::<Se2>(y));
+        }
+
+        for (start, target) in [(3.0 + noise * 10.0, 0.3), (0.5 + noise, 0.3)] {
+            let mut linearizations = [0, 0];
+            for (count, params) in linearizations.iter_mut().zip([&checked, &unchecked]) {
+                let jacobians = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+                let mut graph = Graph::new();
+                let v = graph.add_vertex(Vector1::new(start));
+                // Two targets, so that the optimum keeps a residual and the
+                // solve stops on its relative cost.
+                let atan = Atan { vertex: [v], target };
+                graph.add_edge(CountedAtan { atan, jacobians: jacobians.clone() }).unwrap();
+                graph.add_edge(Atan { vertex: [v], target: 2.0 * target }).unwrap();
+                let report = optimize(&mut graph, params).unwrap();
+                prop_assert_eq!(report.termination, Termination::RelativeCost);
+                *count = jacobians.load(std::sync::atomic::Ordering::Relaxed);
+                // The first linearization, then one per accepted step but the last.
+                prop_assert_eq!(*count, report.iterations + usize::from(params.check_final_jacobians));
+            }
+            prop_assert_eq!(linearizations[0], linearizations[1] + 1);
+        }
+    }
+}
