@@ -338,18 +338,34 @@ pub fn correct_neck(pose: &mut Pose3, rules: &NeckRules) -> Correction {
 }
 
 /// The Head correction by the body's front (not in the paper; docs/pipeline.md):
-/// a face point (nose, eyes) lies on the front side of the Neck. When the Head
-/// lies behind the Neck along the body's [`front`] and its depth flip about the
-/// Neck lies farther forward, the flip is adopted. The Head is a leaf of the
-/// skeleton, so the flip moves nothing else, and it keeps the Head's 2D
-/// projection and bone length.
+/// a face point (nose, eyes) lies on the front side of the Neck, so of the
+/// Head's two solutions about the Neck the one farther forward along the
+/// body's [`front`] is taken, in front of the Neck or not. On Human3.6M's
+/// truth that is the true one in 97-100 % of the frames where the side
+/// matters, per subject, where flipping only a Head behind the Neck
+/// (as [`correct_wrist`] does a wrist) would right 81-96 % of the wrong ones.
+/// The Head is a leaf of the skeleton, so the flip moves nothing else, and it
+/// keeps the Head's 2D projection and bone length.
 pub fn correct_head(pose: &mut Pose3) -> Correction {
-    leaf_to_front(pose, Joint::Head)
+    let Some(f) = front(pose) else {
+        return Correction::Kept;
+    };
+    let (at, neck) = (pose.get(Joint::Head), pose.get(Joint::Neck));
+    match dual_point(&at, &neck) {
+        Some(flipped) if (flipped - neck).dot(&f) > (at - neck).dot(&f) => {
+            pose.positions_m[Joint::Head.index()] = flipped;
+            Correction::Corrected {
+                candidate: Candidate::FlipEnd,
+                previous: [Some((Joint::Head, at)), None],
+            }
+        }
+        _ => Correction::Kept,
+    }
 }
 
-/// The leaf joint `leaf` (Head or a wrist) flipped about its parent when it
-/// lies behind the Neck along the body's [`front`] and its flip lies farther
-/// forward: [`correct_head`] and [`correct_wrist`].
+/// The leaf joint `leaf` (a wrist) flipped about its parent when it lies
+/// behind the Neck along the body's [`front`] and its flip lies farther
+/// forward: [`correct_wrist`].
 fn leaf_to_front(pose: &mut Pose3, leaf: Joint) -> Correction {
     let (Some(f), Some(parent)) = (front(pose), leaf.parent()) else {
         return Correction::Kept;

@@ -285,9 +285,10 @@ pub struct Corrections {
     pub neck_margin: f64,
     /// Arms, 3.3.2 (2). Default: on.
     pub arms: bool,
-    /// After the upper-body solve, put the Head on the front side of the Neck
-    /// ([`constraints::correct_head`]; not in the paper). Right for a face point
-    /// (`HeadPoint::Face`), the default Head (docs/pipeline.md). Default: on.
+    /// After the upper-body solve, put the Head on the more forward of its two
+    /// solutions about the Neck ([`constraints::correct_head`]; not in the
+    /// paper). Right for a face point (`HeadPoint::Face`), the default Head,
+    /// not for a head top (docs/pipeline.md). Default: on.
     pub head_front: bool,
     /// After the solves, put each ankle on the deeper of its two solutions about
     /// its knee (not in the paper): a camera above the knees sees the shin

@@ -178,31 +178,64 @@ fn degenerate_poses_are_left_alone() {
     assert_eq!(correct_neck(&mut p, &NeckRules::default()), Correction::Kept);
 }
 
-#[test]
-fn the_head_rule_puts_a_face_point_in_front_of_the_neck_and_keeps_its_ray() {
-    let mut flipped = 0;
-    for yaw in [-60.0, -20.0, 0.0, 30.0, 75.0] {
-        let mut p = pose(Stance { yaw_deg: yaw, ..Stance::default() });
+proptest! {
+    /// Of the Head's two solutions about the Neck, the rule ends at the one
+    /// farther forward along the body's front, from either of them, with its
+    /// pixel and bone length kept; a face in front of the Neck whose flip lies
+    /// behind it is kept.
+    #[test]
+    fn the_head_rule_takes_the_more_forward_of_its_two_solutions(
+        yaw in -90.0f64..90.0,
+        lean_deg in -20.0f64..40.0,
+        forward in 0.0f64..0.15,
+        bow in 0.0f64..0.3,
+    ) {
+        let mut p = pose(Stance { yaw_deg: yaw, lean_deg, ..Stance::default() });
         let (neck, f) = (p.get(Joint::Neck), front(&p).unwrap());
-        let up = p.get(Joint::Neck) - p.get(Joint::Waist);
-        let face = neck + 0.35 * up + 0.1 * f;
-        p.positions_m[Joint::Head.index()] = face;
-        let right = p;
-        // In front already: kept.
-        assert_eq!(correct_head(&mut p), Correction::Kept, "yaw {yaw}");
-        same_pose(&p, &right, 0.0);
-        // Its depth flip about the Neck, behind it: flipped back, pixel kept.
-        let behind = dual_point(&face, &neck).unwrap();
-        if (behind - neck).dot(&f) >= 0.0 {
-            continue; // the two solutions are both in front: nothing to decide
+        let up = (p.get(Joint::Neck) - p.get(Joint::Waist)).normalize();
+        let face = neck + (0.2 - bow) * up + (forward + bow) * f;
+        let Some(flip) = dual_point(&face, &neck) else { return Ok(()) };
+        let ahead = |x: Point3<f64>| (x - neck).dot(&f);
+        let want = if ahead(flip) > ahead(face) { flip } else { face };
+        if ahead(flip) < 0.0 {
+            prop_assert_eq!(want, face);
         }
-        p.positions_m[Joint::Head.index()] = behind;
-        assert!(correct_head(&mut p).changed(), "yaw {yaw}");
-        same_pose(&p, &right, 1e-9);
-        same_pixels(&right, &p);
-        flipped += 1;
+        for start in [face, flip] {
+            p.positions_m[Joint::Head.index()] = start;
+            let before = p;
+            let changed = correct_head(&mut p).changed();
+            let head = p.get(Joint::Head);
+            prop_assert!((head - want).norm() < 1e-9, "yaw {yaw}: {head} against {want}");
+            prop_assert_eq!(changed, (start - want).norm() > 1e-9);
+            prop_assert!(((head - neck).norm() - (start - neck).norm()).abs() < 1e-9);
+            same_pixels(&before, &p);
+        }
     }
-    assert!(flipped >= 3, "only {flipped} poses had a head behind the neck to flip");
+}
+
+/// A Head in front of the Neck is flipped too when its flip lies farther
+/// forward (a head bowed towards the camera), which the rule before did not.
+#[test]
+fn the_head_rule_flips_a_head_in_front_when_its_flip_is_farther_forward() {
+    let mut flipped_in_front = 0;
+    for yaw in [-60.0, -20.0, 0.0, 30.0, 75.0] {
+        for bow in [0.0, 0.1, 0.2] {
+            let mut p = pose(Stance { yaw_deg: yaw, ..Stance::default() });
+            let (neck, f) = (p.get(Joint::Neck), front(&p).unwrap());
+            let up = (p.get(Joint::Neck) - p.get(Joint::Waist)).normalize();
+            let face = neck + (0.2 - bow) * up + (0.02 + bow) * f;
+            let Some(flip) = dual_point(&face, &neck) else { continue };
+            let ahead = |x: Point3<f64>| (x - neck).dot(&f);
+            let (near, far) = if ahead(flip) < ahead(face) { (flip, face) } else { (face, flip) };
+            if ahead(near) > 0.0 {
+                p.positions_m[Joint::Head.index()] = near;
+                assert!(correct_head(&mut p).changed(), "yaw {yaw} bow {bow}");
+                assert!((p.get(Joint::Head) - far).norm() < 1e-9, "yaw {yaw} bow {bow}");
+                flipped_in_front += 1;
+            }
+        }
+    }
+    assert!(flipped_in_front >= 2, "only {flipped_in_front} heads had both solutions in front");
 }
 
 /// The pose of `stance` with the wrist of `side` at `forearm` from its elbow
