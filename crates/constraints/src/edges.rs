@@ -246,6 +246,55 @@ impl Edge for DepthOrder {
     }
 }
 
+/// The order of two joints along a direction (not in the paper):
+/// `S2(axis . (a - b))`, which pushes `a` to lie farther than `b` along
+/// `axis`. The caller sets `axis`, a unit vector held constant in a solve, for
+/// each frame; a zero `axis` makes the term constant. The lifter pushes each
+/// elbow out from its shoulder along the hips' axis
+/// (`pipeline::Terms::elbow_lateral`).
+#[derive(Clone, Debug)]
+pub struct AxisOrder {
+    vertices: [VertexId; 2],
+    /// The direction, camera frame; updated every frame.
+    pub axis: Vector3<f64>,
+    /// The loss of the difference along `axis`.
+    pub loss: Softplus,
+    /// The term's weight.
+    pub weight: f64,
+}
+
+impl AxisOrder {
+    /// `S2(axis . (a - b))`.
+    pub fn new(a: VertexId, b: VertexId, axis: Vector3<f64>, loss: Softplus, weight: f64) -> Self {
+        Self { vertices: [a, b], axis, loss, weight }
+    }
+
+    fn x(&self, v: &Vertices<'_>) -> f64 {
+        self.axis.dot(&(point(v, self.vertices[0]) - point(v, self.vertices[1])))
+    }
+}
+
+impl Edge for AxisOrder {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn vertices(&self) -> &[VertexId] {
+        &self.vertices
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        out[0] = self.loss.residual(self.x(v)).0;
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        let de = self.loss.residual(self.x(v)).1;
+        jac.vertex_mut(0).copy_from_slice((self.axis * de).as_slice());
+        jac.vertex_mut(1).copy_from_slice((self.axis * -de).as_slice());
+        Derivatives::Analytic
+    }
+    fn information(&self) -> Information<'_> {
+        Information::Scalar(self.weight)
+    }
+}
+
 /// Shoulder–hip parallelism `E_A` (Eq. 27):
 /// `cost = S2(unit(P3 - P6) . unit(P9 - P12) - t5)`, `t5 = 0.9`, over (left
 /// shoulder, right shoulder, left hip, right hip). The paper optimizes only the

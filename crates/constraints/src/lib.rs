@@ -23,7 +23,7 @@ pub use crate::correction::{
     neck_confidence,
 };
 pub use crate::edges::{
-    BoneLength, DepthOrder, JointVertex, LegSuppression, MIN_DEPTH, Reprojection,
+    AxisOrder, BoneLength, DepthOrder, JointVertex, LegSuppression, MIN_DEPTH, Reprojection,
     ShoulderHipParallel,
 };
 pub use crate::orientation::{OrientationWeights, orientation_score};

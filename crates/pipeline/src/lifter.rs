@@ -2,7 +2,7 @@
 
 use camera::{Camera, Intersections, Ray};
 use constraints::{
-    ArmRules, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
+    ArmRules, AxisOrder, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
     OrientationWeights, Reprojection, ShoulderHipParallel, Side, correct_arm, correct_head,
     correct_leg, correct_neck, correct_wrist, orientation_score,
 };
@@ -200,6 +200,8 @@ struct Extra {
     waist_prior: Option<EdgeId>,
     /// The deeper-when-below terms: edge, joint, parent.
     deeper_below: Vec<(EdgeId, Joint, Joint)>,
+    /// The elbows-out terms: edge, and the sign of the hips' axis (+1 left).
+    lateral: Vec<(EdgeId, f64)>,
 }
 
 /// One of the two per-frame graphs with its cached solver structure.
@@ -222,6 +224,10 @@ struct Stage {
     /// upper body): edge, joint, parent; each frame's `r` is 1 when the joint
     /// is lower in the image than its parent, else 0.
     deeper_below: Vec<(EdgeId, Joint, Joint)>,
+    /// The terms pushing each elbow out from its shoulder along the hips'
+    /// axis (`terms.elbow_lateral`, upper body): edge, and the axis's sign,
+    /// +1 for the left elbow; [`Lifter::solve`] sets the axis from the hips.
+    lateral: Vec<(EdgeId, f64)>,
     /// The damping of the first step this stage's last solve accepted
     /// (`Params::solver_warm_damping`).
     accepted_lambda: Option<f64>,
@@ -460,7 +466,7 @@ impl Lifter {
         // The Waist has no parent bone; every other free joint has one.
         Self::add_bones(&mut graph, &vertex, lengths, free, p)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
-        let Extra { depth_orders, waist_prior, deeper_below } = extra(&mut graph, &v)?;
+        let Extra { depth_orders, waist_prior, deeper_below, lateral } = extra(&mut graph, &v)?;
         let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
         Ok(Stage {
             graph,
@@ -471,6 +477,7 @@ impl Lifter {
             depth_orders,
             waist_prior,
             deeper_below,
+            lateral,
             accepted_lambda: None,
         })
     }
@@ -528,7 +535,12 @@ impl Lifter {
                 [Joint::LeftKnee, Joint::RightKnee],
                 p.terms.knee_deeper,
             )?;
-            Ok(Extra { depth_orders, waist_prior: Some(waist_prior), deeper_below })
+            Ok(Extra {
+                depth_orders,
+                waist_prior: Some(waist_prior),
+                deeper_below,
+                lateral: Vec::new(),
+            })
         })
     }
 
@@ -575,7 +587,19 @@ impl Lifter {
                 [Joint::LeftElbow, Joint::RightElbow],
                 t.elbow_deeper,
             )?;
-            Ok(Extra { depth_orders, waist_prior: None, deeper_below })
+            let mut lateral = Vec::new();
+            if t.elbow_lateral > 0.0 {
+                for (elbow, shoulder, sign) in [
+                    (Joint::LeftElbow, Joint::LeftShoulder, 1.0),
+                    (Joint::RightElbow, Joint::RightShoulder, -1.0),
+                ] {
+                    let (e, s) = (v(elbow), v(shoulder));
+                    let loss = depth_order_loss(p);
+                    let edge = AxisOrder::new(e, s, Vector3::zeros(), loss, t.elbow_lateral);
+                    lateral.push((graph.add_edge(edge)?, sign));
+                }
+            }
+            Ok(Extra { depth_orders, waist_prior: None, deeper_below, lateral })
         })
     }
 
@@ -843,6 +867,17 @@ impl Lifter {
             && let Some(edge) = stage.graph.edge_mut::<DepthPrior>(e)
         {
             edge.target = depth;
+        }
+        if !stage.lateral.is_empty() {
+            // The upper-body solve holds the hips where the legs' solve left
+            // them, so their axis is a constant of the solve.
+            let hips = pose.get(Joint::LeftHip) - pose.get(Joint::RightHip);
+            let left = hips.try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
+            for &(e, sign) in &stage.lateral {
+                if let Some(edge) = stage.graph.edge_mut::<AxisOrder>(e) {
+                    edge.axis = left * sign;
+                }
+            }
         }
         let report = match (warm_damping, stage.accepted_lambda) {
             (Some(f), Some(l)) => {

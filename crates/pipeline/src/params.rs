@@ -270,6 +270,18 @@ pub struct Terms {
     /// it off; `Params::paper` has it off. Default: 1e-2, chosen by leaving
     /// subjects out over 0.003 / 0.01 / 0.03.
     pub elbow_deeper: f64,
+    /// Each elbow is pushed out from its shoulder along the hips' axis (the
+    /// left elbow to the person's left, the right to the right), through the
+    /// depth-order loss `S2` on the elbow's offset along that axis
+    /// (`constraints::AxisOrder`; not in the paper). Of an elbow's two depth
+    /// solutions about its shoulder, the one farther out along the hips' axis
+    /// is the true one in 69-78 % of Human3.6M's truth frames where the side
+    /// matters, and in 63-72 % near the point where they meet, where the elbow
+    /// deeper when lower is right in 52-62 % (docs/pipeline.md). The hips are
+    /// fixed in the upper-body solve, so the axis is too. 0 switches it off;
+    /// `Params::paper` has it off. Default: 1e-2, chosen by leaving subjects
+    /// out over 0.003 / 0.01 / 0.03.
+    pub elbow_lateral: f64,
 }
 
 /// Which reverse-joint corrections of Section 3.3 run.
@@ -367,6 +379,7 @@ impl Default for Terms {
             waist_depth: 1.0,
             knee_deeper: 3e-2,
             elbow_deeper: 1e-2,
+            elbow_lateral: 1e-2,
         }
     }
 }
@@ -412,6 +425,7 @@ impl Params {
         p.corrections.wrist_front = false;
         p.terms.knee_deeper = 0.0;
         p.terms.elbow_deeper = 0.0;
+        p.terms.elbow_lateral = 0.0;
         p.terms.reprojection_cauchy_spine = 0.0;
         p.terms.orientation = Terms::PAPER_ORIENTATION;
         p.proportion_bounds = false;
@@ -548,6 +562,7 @@ impl Params {
             ("terms.waist_depth", t.waist_depth),
             ("terms.knee_deeper", t.knee_deeper),
             ("terms.elbow_deeper", t.elbow_deeper),
+            ("terms.elbow_lateral", t.elbow_lateral),
             ("terms.depth_order_beta_per_m", t.depth_order_beta_per_m),
         ] {
             if !(w.is_finite() && w >= 0.0) {

@@ -2,7 +2,7 @@
 //! the knees of the softplus losses.
 
 use constraints::{
-    BoneLength, DepthOrder, LegSuppression, Reprojection, ShoulderHipParallel, Softplus,
+    AxisOrder, BoneLength, DepthOrder, LegSuppression, Reprojection, ShoulderHipParallel, Softplus,
 };
 use graphopt::testing::{check_jacobians, check_second_order};
 use graphopt::{Edge, Graph, VertexId};
@@ -70,6 +70,20 @@ proptest! {
         // x = r dz spans the knee of S2 at 0.
         let (g, ids) = graph(&[a, a + Vector3::new(0.1, 0.0, -dz)]);
         check(&DepthOrder::new(ids[0], ids[1], r, Softplus::paper_s2(), 1.0), &g)?;
+    }
+
+    #[test]
+    fn axis_order_near_its_knee(
+        a in point(),
+        d in -0.3..0.3f64,
+        theta in 0.0..std::f64::consts::TAU,
+        tilt in -1.0..1.0f64,
+    ) {
+        // The axis in any direction, and `b` off `a` along it by `d`, so that
+        // `x = axis . (a - b) = -d` spans the knee of S2 at 0.
+        let axis = Vector3::new(theta.cos() * tilt.acos().sin(), theta.sin() * tilt.acos().sin(), tilt);
+        let (g, ids) = graph(&[a, a + d * axis + Vector3::new(0.05, -0.02, 0.03).cross(&axis)]);
+        check(&AxisOrder::new(ids[0], ids[1], axis, Softplus::paper_s2(), 1.0), &g)?;
     }
 
     #[test]

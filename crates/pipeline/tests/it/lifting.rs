@@ -369,6 +369,12 @@ fn wrong_side(lift_m: f64, joints: [Joint; 2], set: impl Fn(&mut Params)) -> f64
     wrong as f64 / counted as f64
 }
 
+/// [`wrong_side`] with the defaults and with `off` applied: a term's share
+/// of wrong sides with it and without it.
+fn with_and_without(lift_m: f64, joints: [Joint; 2], off: impl Fn(&mut Params)) -> (f64, f64) {
+    (wrong_side(lift_m, joints, |_| {}), wrong_side(lift_m, joints, off))
+}
+
 #[test]
 fn the_knee_term_puts_more_knees_on_their_true_depth_side() {
     // From a camera 0.8 m higher than the test camera, about Human3.6M's,
@@ -376,8 +382,7 @@ fn the_knee_term_puts_more_knees_on_their_true_depth_side() {
     // height, where a knee is as often nearer as deeper, the term is wrong,
     // and it is: 0.41 against 0.36.
     let knees = [Joint::LeftKnee, Joint::RightKnee];
-    let on = wrong_side(0.8, knees, |_| {});
-    let off = wrong_side(0.8, knees, |p| p.terms.knee_deeper = 0.0);
+    let (on, off) = with_and_without(0.8, knees, |p| p.terms.knee_deeper = 0.0);
     assert!(on < off, "knees on the wrong side: {on:.3} with the term, {off:.3} without");
 }
 
@@ -389,8 +394,7 @@ fn the_elbow_term_puts_more_elbows_on_their_true_depth_side() {
     // arm barely leaves the image plane, the swinging ones are as often
     // nearer as deeper, and the term is wrong (0.24 against 0.18).
     let elbows = [Joint::LeftElbow, Joint::RightElbow];
-    let on = wrong_side(1.5, elbows, |_| {});
-    let off = wrong_side(1.5, elbows, |p| p.terms.elbow_deeper = 0.0);
+    let (on, off) = with_and_without(1.5, elbows, |p| p.terms.elbow_deeper = 0.0);
     assert!(on < off, "elbows on the wrong side: {on:.3} with the term, {off:.3} without");
 }
 
@@ -521,4 +525,17 @@ fn the_reprojection_kernel_keeps_an_outlier_from_dragging_the_rest() {
         clean_with < clean_without + 1.0,
         "clean 2D: {clean_with:.1} mm with the kernel, {clean_without:.1} without"
     );
+}
+
+#[test]
+fn the_lateral_elbow_term_puts_more_elbows_on_their_true_depth_side() {
+    // From the test camera, level with the waist, where the elbow term has
+    // little to say: 0.26 against 0.32. From the cameras above (0.8 and 1.5 m
+    // higher) the term changes nothing on this walk (0.24 and 0.13 with and
+    // without), and it must not make things worse there.
+    let elbows = [Joint::LeftElbow, Joint::RightElbow];
+    let (on, off) = with_and_without(0.0, elbows, |p| p.terms.elbow_lateral = 0.0);
+    assert!(on < off, "elbows on the wrong side: {on:.3} with the term, {off:.3} without");
+    let (above, above_off) = with_and_without(1.5, elbows, |p| p.terms.elbow_lateral = 0.0);
+    assert!(above <= above_off + 0.01, "from above: {above:.3} with, {above_off:.3} without");
 }
