@@ -31,19 +31,15 @@ pub enum Softplus {
     },
 }
 
-/// `ln(1 + exp(z))` without overflow.
-fn log1p_exp(z: f64) -> f64 {
-    if z > 0.0 { z + (-z).exp().ln_1p() } else { z.exp().ln_1p() }
-}
-
-/// The logistic function `1 / (1 + exp(-z))`, without overflow.
-fn logistic(z: f64) -> f64 {
-    if z >= 0.0 {
-        1.0 / (1.0 + (-z).exp())
-    } else {
-        let e = z.exp();
-        e / (1.0 + e)
-    }
+/// `(ln(1 + exp(z)), 1 / (1 + exp(-z)))`, the softplus and its derivative
+/// (the logistic function), without overflow and with one `exp`: both are
+/// written in `exp(-|z|)`, the expressions each would use alone, so the
+/// values are the same to the bit.
+fn log1p_exp_and_logistic(z: f64) -> (f64, f64) {
+    let e = (-z.abs()).exp();
+    let softplus = z.max(0.0) + e.ln_1p();
+    let logistic = if z >= 0.0 { 1.0 / (1.0 + e) } else { e / (1.0 + e) };
+    (softplus, logistic)
 }
 
 impl Softplus {
@@ -62,12 +58,12 @@ impl Softplus {
     pub fn evaluate(&self, x: f64) -> (f64, f64) {
         match *self {
             Softplus::Rising { gamma, beta, threshold } => {
-                let z = beta * (x - threshold);
-                (log1p_exp(z) / gamma, beta / gamma * logistic(z))
+                let (softplus, logistic) = log1p_exp_and_logistic(beta * (x - threshold));
+                (softplus / gamma, beta / gamma * logistic)
             }
             Softplus::Falling { gamma, beta } => {
-                let z = -beta * x;
-                (log1p_exp(z) / gamma, -beta / gamma * logistic(z))
+                let (softplus, logistic) = log1p_exp_and_logistic(-beta * x);
+                (softplus / gamma, -beta / gamma * logistic)
             }
         }
     }

@@ -194,7 +194,7 @@ pub struct Params {
     /// Re-initialize instead of warm-starting when the median 2D displacement
     /// of the joints seen in this and the previous frame exceeds this many
     /// torso sizes: a cut, or another person taking the detection. `None`:
-    /// never. Default: 1 (docs/reliability.md).
+    /// never. Default: 1.5 (docs/reliability.md).
     pub jump_reinit: Option<f64>,
     /// When a warm-started frame ends with a median reprojection error over
     /// its joints above this many pixels, solve it again from a fresh
