@@ -347,32 +347,20 @@ pub fn correct_neck(pose: &mut Pose3, rules: &NeckRules) -> Correction {
 /// The Head is a leaf of the skeleton, so the flip moves nothing else, and it
 /// keeps the Head's 2D projection and bone length.
 pub fn correct_head(pose: &mut Pose3) -> Correction {
-    let Some(f) = front(pose) else {
-        return Correction::Kept;
-    };
-    let (at, neck) = (pose.get(Joint::Head), pose.get(Joint::Neck));
-    match dual_point(&at, &neck) {
-        Some(flipped) if (flipped - neck).dot(&f) > (at - neck).dot(&f) => {
-            pose.positions_m[Joint::Head.index()] = flipped;
-            Correction::Corrected {
-                candidate: Candidate::FlipEnd,
-                previous: [Some((Joint::Head, at)), None],
-            }
-        }
-        _ => Correction::Kept,
-    }
+    leaf_to_front(pose, Joint::Head, false)
 }
 
-/// The leaf joint `leaf` (a wrist) flipped about its parent when it lies
-/// behind the Neck along the body's [`front`] and its flip lies farther
-/// forward: [`correct_wrist`].
-fn leaf_to_front(pose: &mut Pose3, leaf: Joint) -> Correction {
+/// The leaf joint `leaf` (the Head or a wrist) flipped about its parent when
+/// its flip lies farther forward along the body's [`front`], measured from the
+/// Neck; with `behind_only`, only when the leaf lies behind the Neck:
+/// [`correct_head`] and [`correct_wrist`].
+fn leaf_to_front(pose: &mut Pose3, leaf: Joint, behind_only: bool) -> Correction {
     let (Some(f), Some(parent)) = (front(pose), leaf.parent()) else {
         return Correction::Kept;
     };
     let (at, base, neck) = (pose.get(leaf), pose.get(parent), pose.get(Joint::Neck));
     let forward = (at - neck).dot(&f);
-    if forward >= 0.0 {
+    if behind_only && forward >= 0.0 {
         return Correction::Kept;
     }
     match dual_point(&at, &base) {
@@ -394,5 +382,5 @@ fn leaf_to_front(pose: &mut Pose3, leaf: Joint) -> Correction {
 /// so the flip moves nothing else, and it keeps the wrist's 2D projection and
 /// forearm length.
 pub fn correct_wrist(pose: &mut Pose3, side: Side) -> Correction {
-    leaf_to_front(pose, arm_joints(side)[2])
+    leaf_to_front(pose, arm_joints(side)[2], true)
 }

@@ -11,7 +11,8 @@
 //! paper's cost (docs/constraints.md), with analytic Jacobians.
 //! [`orientation_score`] is Eq. 11 on a 2D pose; [`correct_leg`],
 //! [`correct_arm`] and [`correct_neck`] are Section 3.3's searches, and each says
-//! what it changed; [`correct_head`] puts a face point on the forward one of its two solutions about the Neck.
+//! what it changed; [`correct_head`] puts a face point on the more forward of
+//! its two solutions about the Neck.
 //!
 //! This crate does not build the per-frame graph or run the solver; that is the
 //! pipeline's job.
