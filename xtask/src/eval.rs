@@ -1035,7 +1035,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 18] = [
+    let beyond: [(&'static str, TakeFromBase); 19] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1058,6 +1058,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+damping", |p, b| p.solver_warm_damping = b.solver_warm_damping),
         ("+kernel", |p, b| p.terms.reprojection_cauchy_spine = b.terms.reprojection_cauchy_spine),
         ("+lateral", |p, b| p.terms.elbow_lateral = b.terms.elbow_lateral),
+        ("+square", |p, b| p.terms.spine_square = b.terms.spine_square),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1307,7 +1308,8 @@ mod tests {
                 "+thighs",
                 "+damping",
                 "+kernel",
-                "+lateral"
+                "+lateral",
+                "+square"
             ]
         );
         // The paper's steps end at the paper's mode.

@@ -295,6 +295,65 @@ impl Edge for AxisOrder {
     }
 }
 
+/// `a - b` held square to a direction (not in the paper):
+/// `S(axis . (a - b)) + S(-axis . (a - b))` for a softplus `S`, a smooth
+/// penalty on the offset along `axis` either way, quadratic near 0 and near
+/// `|x|` far from it. Two residuals, one per side. The caller sets `axis`, a
+/// unit vector held constant in a solve, for each frame; a zero `axis` makes
+/// the term constant. The lifter holds the spine square to the hips' axis
+/// (`pipeline::Terms::spine_square`).
+#[derive(Clone, Debug)]
+pub struct SquareToAxis {
+    vertices: [VertexId; 2],
+    /// The direction, camera frame; updated every frame.
+    pub axis: Vector3<f64>,
+    /// The loss of each side.
+    pub loss: Softplus,
+    /// The term's weight.
+    pub weight: f64,
+}
+
+impl SquareToAxis {
+    /// `S(x) + S(-x)`, `x = axis . (a - b)`.
+    pub fn new(a: VertexId, b: VertexId, axis: Vector3<f64>, loss: Softplus, weight: f64) -> Self {
+        Self { vertices: [a, b], axis, loss, weight }
+    }
+
+    fn x(&self, v: &Vertices<'_>) -> f64 {
+        self.axis.dot(&(point(v, self.vertices[0]) - point(v, self.vertices[1])))
+    }
+}
+
+impl Edge for SquareToAxis {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn vertices(&self) -> &[VertexId] {
+        &self.vertices
+    }
+    fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+        let x = self.x(v);
+        out[0] = self.loss.residual(x).0;
+        out[1] = self.loss.residual(-x).0;
+    }
+    fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+        let x = self.x(v);
+        let (d0, d1) = (self.loss.residual(x).1, -self.loss.residual(-x).1);
+        // Row-major, one row per side.
+        for (k, sign) in [(0, 1.0), (1, -1.0)] {
+            let block = jac.vertex_mut(k);
+            for c in 0..3 {
+                block[c] = sign * d0 * self.axis[c];
+                block[3 + c] = sign * d1 * self.axis[c];
+            }
+        }
+        Derivatives::Analytic
+    }
+    fn information(&self) -> Information<'_> {
+        Information::Scalar(self.weight)
+    }
+}
+
 /// Shoulder–hip parallelism `E_A` (Eq. 27):
 /// `cost = S2(unit(P3 - P6) . unit(P9 - P12) - t5)`, `t5 = 0.9`, over (left
 /// shoulder, right shoulder, left hip, right hip). The paper optimizes only the

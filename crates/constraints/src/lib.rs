@@ -25,7 +25,7 @@ pub use crate::correction::{
 };
 pub use crate::edges::{
     AxisOrder, BoneLength, DepthOrder, JointVertex, LegSuppression, MIN_DEPTH, Reprojection,
-    ShoulderHipParallel,
+    ShoulderHipParallel, SquareToAxis,
 };
 pub use crate::orientation::{OrientationWeights, orientation_score};
 pub use crate::softplus::Softplus;

@@ -137,9 +137,9 @@ fn demo_reproduces_its_golden_numbers_and_draws() {
         .unwrap()
         .parse()
         .unwrap();
-    // Golden value: 66.4 mm on 600 frames (docs/cli.md). The tolerance allows
+    // Golden value: 65.1 mm on 600 frames (docs/cli.md). The tolerance allows
     // for floating-point differences between machines, not for a regression.
-    assert!((mpjpe - 66.4).abs() < 2.0, "demo MPJPE {mpjpe} mm");
+    assert!((mpjpe - 65.1).abs() < 2.0, "demo MPJPE {mpjpe} mm");
     assert!(out.contains("600 frames"), "{out}");
     let svg = std::fs::read_to_string(&picture).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<line").count() > 30, "{svg}");
@@ -1089,11 +1089,15 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
     // solutions meet (the defaults move this clip's right wrist at frame 10
     // by 24 mm between the JSON and the CSV); the formats are compared with
     // the solves run to convergence, in least squares: with the reprojection
-    // kernel's flat tails the two runs still stop up to 0.3 mm apart.
+    // kernel's flat tails the two runs still stop up to 0.3 mm apart. One
+    // pass, forward: the backward pass's choice of each frame's parts is a
+    // comparison of two solves' costs, which can tie to the last bit (with
+    // the spine's term, session 18, one such tie moved this clip's frame 0 by
+    // 0.15 mm through the clip smoothing).
     let converged = dir.join("converged.ron");
     std::fs::write(
         &converged,
-        "(solver_rel_tol: 1e-12, max_iterations: 200, terms: (reprojection_cauchy_spine: 0.0))",
+        "(solver_rel_tol: 1e-12, max_iterations: 200, both_directions: false, terms: (reprojection_cauchy_spine: 0.0))",
     )
     .unwrap();
     let lift = |input: &Path, out: &Path| {

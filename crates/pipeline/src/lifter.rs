@@ -3,8 +3,8 @@
 use camera::{Camera, Intersections, Ray};
 use constraints::{
     ArmRules, AxisOrder, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
-    OrientationWeights, Reprojection, ShoulderHipParallel, Side, correct_arm, correct_head,
-    correct_leg, correct_neck, correct_wrist, orientation_score,
+    OrientationWeights, Reprojection, ShoulderHipParallel, Side, SquareToAxis, correct_arm,
+    correct_head, correct_leg, correct_neck, correct_wrist, orientation_score,
 };
 use graphopt::{
     Derivatives, Edge, EdgeId, Graph, Information, Jacobians, LinearSolver, VertexId, Vertices,
@@ -189,8 +189,14 @@ fn finite(p: &Point3<f64>) -> bool {
 
 /// The `S2` of the depth-order terms with `beta` per metre from the parameters.
 fn depth_order_loss(p: &Params) -> constraints::Softplus {
-    constraints::Softplus::Falling { gamma: 100.0, beta: p.terms.depth_order_beta_per_m }
+    constraints::Softplus::Falling {
+        gamma: DEPTH_ORDER_GAMMA,
+        beta: p.terms.depth_order_beta_per_m,
+    }
 }
+
+/// The depth-order terms' `gamma`, the paper's.
+const DEPTH_ORDER_GAMMA: f64 = 100.0;
 
 /// A stage's own edges beyond its joints' reprojection and bone edges.
 struct Extra {
@@ -202,6 +208,8 @@ struct Extra {
     deeper_below: Vec<(EdgeId, Joint, Joint)>,
     /// The elbows-out terms: edge, and the sign of the hips' axis (+1 left).
     lateral: Vec<(EdgeId, f64)>,
+    /// The spine-square-to-the-hips terms.
+    square: Vec<EdgeId>,
 }
 
 /// One of the two per-frame graphs with its cached solver structure.
@@ -228,6 +236,9 @@ struct Stage {
     /// axis (`terms.elbow_lateral`, upper body): edge, and the axis's sign,
     /// +1 for the left elbow; [`Lifter::solve`] sets the axis from the hips.
     lateral: Vec<(EdgeId, f64)>,
+    /// The term holding the spine square to the hips' axis
+    /// (`terms.spine_square`, upper body); [`Lifter::solve`] sets the axis.
+    square: Vec<EdgeId>,
     /// The damping of the first step this stage's last solve accepted
     /// (`Params::solver_warm_damping`).
     accepted_lambda: Option<f64>,
@@ -466,7 +477,8 @@ impl Lifter {
         // The Waist has no parent bone; every other free joint has one.
         Self::add_bones(&mut graph, &vertex, lengths, free, p)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));
-        let Extra { depth_orders, waist_prior, deeper_below, lateral } = extra(&mut graph, &v)?;
+        let Extra { depth_orders, waist_prior, deeper_below, lateral, square } =
+            extra(&mut graph, &v)?;
         let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
         Ok(Stage {
             graph,
@@ -478,6 +490,7 @@ impl Lifter {
             waist_prior,
             deeper_below,
             lateral,
+            square,
             accepted_lambda: None,
         })
     }
@@ -540,6 +553,7 @@ impl Lifter {
                 waist_prior: Some(waist_prior),
                 deeper_below,
                 lateral: Vec::new(),
+                square: Vec::new(),
             })
         })
     }
@@ -587,7 +601,7 @@ impl Lifter {
                 [Joint::LeftElbow, Joint::RightElbow],
                 t.elbow_deeper,
             )?;
-            let mut lateral = Vec::new();
+            let (mut lateral, mut square) = (Vec::new(), Vec::new());
             if t.elbow_lateral > 0.0 {
                 for (elbow, shoulder, sign) in [
                     (Joint::LeftElbow, Joint::LeftShoulder, 1.0),
@@ -599,7 +613,13 @@ impl Lifter {
                     lateral.push((graph.add_edge(edge)?, sign));
                 }
             }
-            Ok(Extra { depth_orders, waist_prior: None, deeper_below, lateral })
+            if t.spine_square > 0.0 {
+                let loss = depth_order_loss(p);
+                let (n, w) = (v(Joint::Neck), v(Joint::Waist));
+                let edge = SquareToAxis::new(n, w, Vector3::zeros(), loss, t.spine_square);
+                square.push(graph.add_edge(edge)?);
+            }
+            Ok(Extra { depth_orders, waist_prior: None, deeper_below, lateral, square })
         })
     }
 
@@ -868,7 +888,7 @@ impl Lifter {
         {
             edge.target = depth;
         }
-        if !stage.lateral.is_empty() {
+        if !stage.lateral.is_empty() || !stage.square.is_empty() {
             // The upper-body solve holds the hips where the legs' solve left
             // them, so their axis is a constant of the solve.
             let hips = pose.get(Joint::LeftHip) - pose.get(Joint::RightHip);
@@ -876,6 +896,11 @@ impl Lifter {
             for &(e, sign) in &stage.lateral {
                 if let Some(edge) = stage.graph.edge_mut::<AxisOrder>(e) {
                     edge.axis = left * sign;
+                }
+            }
+            for &e in &stage.square {
+                if let Some(edge) = stage.graph.edge_mut::<SquareToAxis>(e) {
+                    edge.axis = left;
                 }
             }
         }

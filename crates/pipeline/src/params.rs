@@ -282,6 +282,16 @@ pub struct Terms {
     /// `Params::paper` has it off. Default: 1e-2, chosen by leaving subjects
     /// out over 0.003 / 0.01 / 0.03.
     pub elbow_lateral: f64,
+    /// The spine (Waist to Neck) is held square to the hips' axis, through
+    /// the depth-order loss `S2` on the Neck's offset from the Waist along
+    /// that axis, either way (`constraints::SquareToAxis`; not in the paper).
+    /// Of the Neck's two depth solutions about the Waist, the one whose spine
+    /// lies more nearly square to the true hips' axis is the true one in
+    /// 70-86 % of Human3.6M's truth frames where the side matters
+    /// (docs/pipeline.md). The hips are fixed in the upper-body solve, so the
+    /// axis is too. 0 switches it off; `Params::paper` has it off. Default:
+    /// 3e-2, chosen by leaving subjects out over 0.003 / 0.01 / 0.03 / 0.1.
+    pub spine_square: f64,
 }
 
 /// Which reverse-joint corrections of Section 3.3 run.
@@ -380,6 +390,7 @@ impl Default for Terms {
             knee_deeper: 3e-2,
             elbow_deeper: 1e-2,
             elbow_lateral: 1e-2,
+            spine_square: 3e-2,
         }
     }
 }
@@ -426,6 +437,7 @@ impl Params {
         p.terms.knee_deeper = 0.0;
         p.terms.elbow_deeper = 0.0;
         p.terms.elbow_lateral = 0.0;
+        p.terms.spine_square = 0.0;
         p.terms.reprojection_cauchy_spine = 0.0;
         p.terms.orientation = Terms::PAPER_ORIENTATION;
         p.proportion_bounds = false;
@@ -563,6 +575,7 @@ impl Params {
             ("terms.knee_deeper", t.knee_deeper),
             ("terms.elbow_deeper", t.elbow_deeper),
             ("terms.elbow_lateral", t.elbow_lateral),
+            ("terms.spine_square", t.spine_square),
             ("terms.depth_order_beta_per_m", t.depth_order_beta_per_m),
         ] {
             if !(w.is_finite() && w >= 0.0) {

@@ -3,6 +3,7 @@
 
 use constraints::{
     AxisOrder, BoneLength, DepthOrder, LegSuppression, Reprojection, ShoulderHipParallel, Softplus,
+    SquareToAxis,
 };
 use graphopt::testing::{check_jacobians, check_second_order};
 use graphopt::{Edge, Graph, VertexId};
@@ -73,17 +74,50 @@ proptest! {
     }
 
     #[test]
-    fn axis_order_near_its_knee(
+    fn axis_order_and_square_to_axis_near_their_knees(
         a in point(),
         d in -0.3..0.3f64,
         theta in 0.0..std::f64::consts::TAU,
         tilt in -1.0..1.0f64,
     ) {
         // The axis in any direction, and `b` off `a` along it by `d`, so that
-        // `x = axis . (a - b) = -d` spans the knee of S2 at 0.
+        // `x = axis . (a - b) = -d` spans the knee of S2 at 0 (both knees of
+        // `SquareToAxis`, from either side).
         let axis = Vector3::new(theta.cos() * tilt.acos().sin(), theta.sin() * tilt.acos().sin(), tilt);
         let (g, ids) = graph(&[a, a + d * axis + Vector3::new(0.05, -0.02, 0.03).cross(&axis)]);
         check(&AxisOrder::new(ids[0], ids[1], axis, Softplus::paper_s2(), 1.0), &g)?;
+        check(&SquareToAxis::new(ids[0], ids[1], axis, Softplus::paper_s2(), 1.0), &g)?;
+    }
+
+    #[test]
+    fn square_to_axis_is_the_softplus_both_ways(
+        a in point(),
+        along in -3.0..3.0f64,
+        across in -0.3..0.3f64,
+        theta in 0.0..std::f64::consts::TAU,
+        beta in 1.0..2000.0f64,
+    ) {
+        // `b` off `a` by `along` along the axis (and by `across` square to
+        // it): the cost is `S2(x) + S2(-x)`, least at 0, from there to the
+        // far tails (`beta x` up to 6000).
+        let axis = Vector3::new(theta.cos(), theta.sin(), 0.3).normalize();
+        let square = Vector3::new(-theta.sin(), theta.cos(), 0.0) * across;
+        let chi2 = |along: f64| {
+            let (mut g, ids) = graph(&[a, a + square + along * axis]);
+            let s2 = Softplus::Falling { gamma: 100.0, beta };
+            g.add_edge(SquareToAxis::new(ids[0], ids[1], axis, s2, 1.0)).unwrap();
+            g.chi2().unwrap()
+        };
+        let s2 = Softplus::Falling { gamma: 100.0, beta };
+        let x = -along;
+        let even = s2.evaluate(x).0 + s2.evaluate(-x).0;
+        // chi2 is twice the cost.
+        let cost = 0.5 * chi2(along);
+        prop_assert!((cost - even).abs() <= 1e-9 * even + 1e-15, "{cost} against {even}");
+        prop_assert!((chi2(along) - chi2(-along)).abs() <= 1e-12 * chi2(along));
+        // Least where square, and growing away from it.
+        let (zero, half, full) = (chi2(0.0), chi2(0.5 * along), chi2(along));
+        prop_assert!(zero <= half && half <= full, "{zero} {half} {full}");
     }
 
     #[test]

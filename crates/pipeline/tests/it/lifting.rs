@@ -342,12 +342,28 @@ fn given_depths_must_be_one_positive_depth_per_frame_and_the_supposed_one_change
 /// lifted `joints` lie on the other side of their parents along their rays
 /// than the truth, with the parameters `set` gives.
 fn wrong_side(lift_m: f64, joints: [Joint; 2], set: impl Fn(&mut Params)) -> f64 {
-    let truth: Vec<skeleton::Pose3> = synthetic::motion(1000, 5.0)
+    wrong_side_in(&lifted_walk(lift_m, |_, p| p), joints, set)
+}
+
+/// The synthetic walk, each frame changed by `change`, seen from `lift_m`
+/// higher than the test camera.
+fn lifted_walk(
+    lift_m: f64,
+    change: impl Fn(usize, skeleton::Pose3) -> skeleton::Pose3,
+) -> Vec<skeleton::Pose3> {
+    synthetic::motion(1000, 5.0)
         .into_iter()
-        .map(|p| skeleton::Pose3 {
-            positions_m: p.positions_m.map(|q| q + nalgebra::Vector3::new(0.0, lift_m, 0.0)),
+        .enumerate()
+        .map(|(k, p)| skeleton::Pose3 {
+            positions_m: change(k, p)
+                .positions_m
+                .map(|q| q + nalgebra::Vector3::new(0.0, lift_m, 0.0)),
         })
-        .collect();
+        .collect()
+}
+
+/// [`wrong_side`] on the motion `truth`.
+fn wrong_side_in(truth: &[skeleton::Pose3], joints: [Joint; 2], set: impl Fn(&mut Params)) -> f64 {
     let inputs: Vec<Pose2> = truth.iter().map(|t| project(&camera(), t)).collect();
     let mut params = Params::default();
     set(&mut params);
@@ -538,4 +554,62 @@ fn the_lateral_elbow_term_puts_more_elbows_on_their_true_depth_side() {
     assert!(on < off, "elbows on the wrong side: {on:.3} with the term, {off:.3} without");
     let (above, above_off) = with_and_without(1.5, elbows, |p| p.terms.elbow_lateral = 0.0);
     assert!(above <= above_off + 0.01, "from above: {above:.3} with, {above_off:.3} without");
+}
+
+#[test]
+fn the_spine_term_puts_more_necks_on_their_true_depth_side() {
+    // Unrelated poses one after another, each frame of the walk turned
+    // (-90 to 90 degrees) and its upper body bowed (-20 to 40) at random, so
+    // that each frame's spine is chosen afresh, seen obliquely as often as
+    // not. Measured, wrong with the term and without: 0.31 / 0.40 from the
+    // test camera, 0.20 / 0.25 from 0.8 m higher, 0.16 / 0.21 from 1.5 m
+    // higher. (On the walk as it is, turning within 60 degrees and leaning
+    // within 8, the lifter puts 96-100 % of the necks on their true side
+    // with or without the term.)
+    let necks = [Joint::Neck, Joint::Neck];
+    for lift in [0.0, 0.8, 1.5] {
+        let truth = lifted_walk(lift, |k, p| {
+            turned(bow(p, -20.0 + 60.0 * hashed(k, 1)), -90.0 + 180.0 * hashed(k, 2))
+        });
+        let off = |p: &mut Params| p.terms.spine_square = 0.0;
+        let (on, off) = (wrong_side_in(&truth, necks, |_| {}), wrong_side_in(&truth, necks, off));
+        assert!(
+            on < off - 0.03,
+            "from {lift} m higher, necks on the wrong side: {on:.3} with the term, {off:.3} without"
+        );
+    }
+}
+
+/// A number in [0, 1) from `k` and `salt`, scattered (splitmix64).
+fn hashed(k: usize, salt: u64) -> f64 {
+    let mut z =
+        (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ salt.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+}
+
+/// `pose` with its upper body bowed forward by `degrees` about the hips' axis.
+fn bow(pose: skeleton::Pose3, degrees: f64) -> skeleton::Pose3 {
+    let left = nalgebra::Unit::new_normalize(pose.get(Joint::LeftHip) - pose.get(Joint::RightHip));
+    let bow = nalgebra::Rotation3::from_axis_angle(&left, degrees.to_radians());
+    let waist = pose.get(Joint::Waist);
+    let mut out = pose;
+    for j in Joint::ALL.iter().filter(|j| !matches!(j.index(), 0) && !is_leg(**j)) {
+        out.positions_m[j.index()] = waist + bow * (pose.get(*j) - waist);
+    }
+    out
+}
+
+/// `pose` turned by `degrees` about the vertical through its Waist.
+fn turned(pose: skeleton::Pose3, degrees: f64) -> skeleton::Pose3 {
+    let turn =
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::y_axis(), degrees.to_radians());
+    let waist = pose.get(Joint::Waist);
+    skeleton::Pose3 { positions_m: pose.positions_m.map(|q| waist + turn * (q - waist)) }
+}
+
+fn is_leg(j: Joint) -> bool {
+    use Joint::*;
+    matches!(j, LeftHip | LeftKnee | LeftAnkle | RightHip | RightKnee | RightAnkle)
 }
