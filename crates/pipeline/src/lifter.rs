@@ -189,14 +189,8 @@ fn finite(p: &Point3<f64>) -> bool {
 
 /// The `S2` of the depth-order terms with `beta` per metre from the parameters.
 fn depth_order_loss(p: &Params) -> constraints::Softplus {
-    constraints::Softplus::Falling {
-        gamma: DEPTH_ORDER_GAMMA,
-        beta: p.terms.depth_order_beta_per_m,
-    }
+    constraints::Softplus::Falling { gamma: 100.0, beta: p.terms.depth_order_beta_per_m }
 }
-
-/// The depth-order terms' `gamma`, the paper's.
-const DEPTH_ORDER_GAMMA: f64 = 100.0;
 
 /// A stage's own edges beyond its joints' reprojection and bone edges.
 struct Extra {
@@ -208,8 +202,8 @@ struct Extra {
     deeper_below: Vec<(EdgeId, Joint, Joint)>,
     /// The elbows-out terms: edge, and the sign of the hips' axis (+1 left).
     lateral: Vec<(EdgeId, f64)>,
-    /// The spine-square-to-the-hips terms.
-    square: Vec<EdgeId>,
+    /// The spine-square-to-the-hips term.
+    square: Option<EdgeId>,
 }
 
 /// One of the two per-frame graphs with its cached solver structure.
@@ -238,7 +232,7 @@ struct Stage {
     lateral: Vec<(EdgeId, f64)>,
     /// The term holding the spine square to the hips' axis
     /// (`terms.spine_square`, upper body); [`Lifter::solve`] sets the axis.
-    square: Vec<EdgeId>,
+    square: Option<EdgeId>,
     /// The damping of the first step this stage's last solve accepted
     /// (`Params::solver_warm_damping`).
     accepted_lambda: Option<f64>,
@@ -553,7 +547,7 @@ impl Lifter {
                 waist_prior: Some(waist_prior),
                 deeper_below,
                 lateral: Vec::new(),
-                square: Vec::new(),
+                square: None,
             })
         })
     }
@@ -601,7 +595,7 @@ impl Lifter {
                 [Joint::LeftElbow, Joint::RightElbow],
                 t.elbow_deeper,
             )?;
-            let (mut lateral, mut square) = (Vec::new(), Vec::new());
+            let mut lateral = Vec::new();
             if t.elbow_lateral > 0.0 {
                 for (elbow, shoulder, sign) in [
                     (Joint::LeftElbow, Joint::LeftShoulder, 1.0),
@@ -613,12 +607,14 @@ impl Lifter {
                     lateral.push((graph.add_edge(edge)?, sign));
                 }
             }
-            if t.spine_square > 0.0 {
+            let square = if t.spine_square > 0.0 {
                 let loss = depth_order_loss(p);
                 let (n, w) = (v(Joint::Neck), v(Joint::Waist));
                 let edge = SquareToAxis::new(n, w, Vector3::zeros(), loss, t.spine_square);
-                square.push(graph.add_edge(edge)?);
-            }
+                Some(graph.add_edge(edge)?)
+            } else {
+                None
+            };
             Ok(Extra { depth_orders, waist_prior: None, deeper_below, lateral, square })
         })
     }
@@ -888,7 +884,7 @@ impl Lifter {
         {
             edge.target = depth;
         }
-        if !stage.lateral.is_empty() || !stage.square.is_empty() {
+        if !stage.lateral.is_empty() || stage.square.is_some() {
             // The upper-body solve holds the hips where the legs' solve left
             // them, so their axis is a constant of the solve.
             let hips = pose.get(Joint::LeftHip) - pose.get(Joint::RightHip);
@@ -898,10 +894,8 @@ impl Lifter {
                     edge.axis = left * sign;
                 }
             }
-            for &e in &stage.square {
-                if let Some(edge) = stage.graph.edge_mut::<SquareToAxis>(e) {
-                    edge.axis = left;
-                }
+            if let Some(edge) = stage.square.and_then(|e| stage.graph.edge_mut::<SquareToAxis>(e)) {
+                edge.axis = left;
             }
         }
         let report = match (warm_damping, stage.accepted_lambda) {

@@ -102,13 +102,12 @@ proptest! {
         // far tails (`beta x` up to 6000).
         let axis = Vector3::new(theta.cos(), theta.sin(), 0.3).normalize();
         let square = Vector3::new(-theta.sin(), theta.cos(), 0.0) * across;
+        let s2 = Softplus::Falling { gamma: 100.0, beta };
         let chi2 = |along: f64| {
             let (mut g, ids) = graph(&[a, a + square + along * axis]);
-            let s2 = Softplus::Falling { gamma: 100.0, beta };
             g.add_edge(SquareToAxis::new(ids[0], ids[1], axis, s2, 1.0)).unwrap();
             g.chi2().unwrap()
         };
-        let s2 = Softplus::Falling { gamma: 100.0, beta };
         let x = -along;
         let even = s2.evaluate(x).0 + s2.evaluate(-x).0;
         // chi2 is twice the cost.

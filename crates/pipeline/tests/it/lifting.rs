@@ -1,5 +1,6 @@
 //! The lifter on a synthetic motion, and its contracts.
 
+use constraints::{Side, leg_joints};
 use pipeline::{
     Frame, Lifter, Params, bone_lengths, lift_clip, lift_clip_at, lift_sequences,
     recover_proportions, spine_length_at_depth, synthetic,
@@ -594,8 +595,9 @@ fn bow(pose: skeleton::Pose3, degrees: f64) -> skeleton::Pose3 {
     let left = nalgebra::Unit::new_normalize(pose.get(Joint::LeftHip) - pose.get(Joint::RightHip));
     let bow = nalgebra::Rotation3::from_axis_angle(&left, degrees.to_radians());
     let waist = pose.get(Joint::Waist);
+    let legs = [Side::Left, Side::Right].map(leg_joints);
     let mut out = pose;
-    for j in Joint::ALL.iter().filter(|j| !matches!(j.index(), 0) && !is_leg(**j)) {
+    for j in Joint::ALL[1..].iter().filter(|j| !legs.as_flattened().contains(j)) {
         out.positions_m[j.index()] = waist + bow * (pose.get(*j) - waist);
     }
     out
@@ -607,9 +609,4 @@ fn turned(pose: skeleton::Pose3, degrees: f64) -> skeleton::Pose3 {
         nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::y_axis(), degrees.to_radians());
     let waist = pose.get(Joint::Waist);
     skeleton::Pose3 { positions_m: pose.positions_m.map(|q| waist + turn * (q - waist)) }
-}
-
-fn is_leg(j: Joint) -> bool {
-    use Joint::*;
-    matches!(j, LeftHip | LeftKnee | LeftAnkle | RightHip | RightKnee | RightAnkle)
 }
