@@ -371,6 +371,48 @@ pub fn keypoint_jitter_px(frames: &[skeleton::Pose2]) -> Option<f64> {
     Some(*m / (0.6745 * 6f64.sqrt()))
 }
 
+/// The 2D clip's keypoint noise, pixels, apart from its motion: the second
+/// difference of a keypoint over one frame, `x(t-1) - 2 x(t) + x(t+1)`, and
+/// over two, `x(t-2) - 2 x(t) + x(t+2)`, both have variance `6 s^2` from white
+/// noise of `s` per coordinate, while smooth motion gives the second 16 times
+/// the first's (four times the interval, squared). So `6 s^2 = (16 V1 - V2) /
+/// 15`, with `V1` and `V2` the mean squares of each coordinate's differences,
+/// each over its lower 90 % (a swap or a jump is not noise) and divided by
+/// [`LOWER_90_MEAN_SQUARE`], so that Gaussian noise reads as itself. Unlike
+/// [`keypoint_jitter_px`], a median, it reads whole-pixel detections at a high
+/// frame rate, whose differences are mostly 0, as noisy, and a fast motion at
+/// a low frame rate as clean. `None` without five consecutive detections of a
+/// joint.
+pub fn keypoint_noise_px(frames: &[skeleton::Pose2]) -> Option<f64> {
+    let (mut d1, mut d2) = (Vec::new(), Vec::new());
+    for w in frames.windows(5) {
+        for j in 0..skeleton::NUM_JOINTS {
+            let p: Option<Vec<Vector2<f64>>> =
+                w.iter().map(|f| f.joints[j].map(|k| k.pixel().coords)).collect();
+            let Some(p) = p else { continue };
+            let one = p[1] - 2.0 * p[2] + p[3];
+            let two = p[0] - 2.0 * p[2] + p[4];
+            d1.extend([one.x * one.x, one.y * one.y]);
+            d2.extend([two.x * two.x, two.y * two.y]);
+        }
+    }
+    let lower_mean = |mut d: Vec<f64>| {
+        d.sort_unstable_by(f64::total_cmp);
+        let n = (d.len() * 9 / 10).max(1);
+        d[..n].iter().sum::<f64>() / n as f64
+    };
+    if d1.is_empty() {
+        return None;
+    }
+    let (v1, v2) = (lower_mean(d1), lower_mean(d2));
+    Some(((16.0 * v1 - v2) / 15.0 / 6.0 / LOWER_90_MEAN_SQUARE).max(0.0).sqrt())
+}
+
+/// The mean square of a standard Gaussian's lower 90 % by square, the
+/// chi-square (3 degrees) probability below the chi-square (1 degree) 90 %
+/// quantile, over 0.9.
+pub const LOWER_90_MEAN_SQUARE: f64 = 0.623_015;
+
 /// Whether `next`, the frame after `previous`, continues its run: both posed,
 /// and `next` not re-initialized (a jump or a fresh start: another person, or
 /// a cut). No smoothing window spans two runs.

@@ -4,11 +4,13 @@
 
 mod alloc;
 mod lifting;
+mod refit;
 mod robustness;
 mod scene;
 mod step1;
 
 use camera::{Camera, Intrinsics};
+use nalgebra::Vector3;
 use skeleton::{Joint, Pose2, Pose3};
 
 /// A camera like Human3.6M's (1000 x 1000 px, about 47 degrees).
@@ -31,4 +33,23 @@ pub(crate) fn mpjpe_mm(estimate: &Pose3, truth: &Pose3, supposed_depth: f64) -> 
         .sum::<f64>()
         / 14.0
         * 1000.0
+}
+
+pub(crate) fn posed(p: Pose3) -> pipeline::Frame {
+    pipeline::Frame { pose: Some(p), diagnostics: pipeline::Diagnostics::default() }
+}
+
+/// `truth` with every joint moved by seeded Gaussian noise of `sigma_m` per axis.
+pub(crate) fn jittered(truth: &[Pose3], sigma_m: f64, seed: u64) -> Vec<pipeline::Frame> {
+    let mut rng = graphopt::testing::Rng::new(seed);
+    truth
+        .iter()
+        .map(|t| {
+            let mut p = *t;
+            for q in &mut p.positions_m {
+                *q += sigma_m * Vector3::new(rng.normal(), rng.normal(), rng.normal());
+            }
+            posed(p)
+        })
+        .collect()
 }

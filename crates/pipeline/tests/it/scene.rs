@@ -11,7 +11,7 @@ use pipeline::{Params, recover_proportions, synthetic};
 use proptest::prelude::*;
 use skeleton::{Joint, Pose3};
 
-use crate::{camera, project};
+use crate::{camera, jittered, posed, project};
 
 /// A floor under a pose's lower ankle, with the camera's up (-y) as its normal.
 fn floor_under(pose: &Pose3) -> Floor {
@@ -148,25 +148,6 @@ fn proportion_bounds_only_raise_a_foreshortened_limb() {
     assert!(short[thigh] < 0.5 * free[thigh]);
     assert!(bounded[thigh] >= 0.9 * bounded[shin] - 1e-12, "{bounded:?}");
     assert!(bounded.iter().zip(&short).all(|(b, s)| b >= s));
-}
-
-fn posed(p: Pose3) -> pipeline::Frame {
-    pipeline::Frame { pose: Some(p), diagnostics: pipeline::Diagnostics::default() }
-}
-
-/// `truth` with every joint moved by seeded Gaussian noise of `sigma_m` per axis.
-fn jittered(truth: &[Pose3], sigma_m: f64, seed: u64) -> Vec<pipeline::Frame> {
-    let mut rng = graphopt::testing::Rng::new(seed);
-    truth
-        .iter()
-        .map(|t| {
-            let mut p = *t;
-            for q in &mut p.positions_m {
-                *q += sigma_m * Vector3::new(rng.normal(), rng.normal(), rng.normal());
-            }
-            posed(p)
-        })
-        .collect()
 }
 
 #[test]
@@ -407,6 +388,55 @@ proptest! {
         let j = pipeline::scene::keypoint_jitter_px(&noisy_2d(&truth, sigma, seed)).unwrap();
         prop_assert!((j / sigma - 1.0).abs() < 0.15, "{j} px measured for {sigma} px of noise");
     }
+
+    /// The noise estimate of the refit reads white noise as itself on a
+    /// moving person: at the synthetic walk's 50 frames per second from half a
+    /// pixel, at a fifth of that (where the walk's turns, between second
+    /// differences, read as 0.7 px) from 3 px.
+    #[test]
+    fn the_noise_estimate_finds_the_pixel_noise_of_a_moving_person(
+        sigma in 0.5f64..8.0,
+        seed in 0u64..1000,
+        step in prop_oneof![Just(1usize), Just(5)],
+    ) {
+        let sigma = if step == 1 { sigma } else { sigma.max(3.0) };
+        let truth: Vec<Pose3> = synthetic::motion(2500, 5.0).into_iter().step_by(step).collect();
+        if step == 1 {
+            let clean: Vec<_> = truth.iter().map(|t| project(&camera(), t)).collect();
+            let motion_only = pipeline::scene::keypoint_noise_px(&clean).unwrap();
+            prop_assert!(motion_only < 0.05, "the motion alone reads as {motion_only} px");
+        }
+        let n = pipeline::scene::keypoint_noise_px(&noisy_2d(&truth, sigma, seed)).unwrap();
+        prop_assert!((n / sigma - 1.0).abs() < 0.15, "{n} px measured for {sigma} px of noise");
+    }
+}
+
+/// Whole-pixel keypoints at 50 frames per second: 0.2 px of noise, rounded
+/// (0.35 px in all with the rounding's), reads as itself to the refit's
+/// estimate, where the jitter estimate, a median of whole-pixel second
+/// differences, can only read 0 or 0.61 px (1 / (0.6745 sqrt 6)), by the
+/// clip's length. Fewer than five frames give no estimate.
+#[test]
+fn whole_pixel_keypoints_read_as_noisy() {
+    let truth = synthetic::motion(500, 5.0);
+    let rounded: Vec<skeleton::Pose2> = noisy_2d(&truth, 0.2, 11)
+        .into_iter()
+        .map(|mut p| {
+            for k in p.joints.iter_mut().flatten() {
+                let px = k.pixel().map(f64::round);
+                *k = skeleton::Keypoint::new(px, k.confidence()).unwrap();
+            }
+            p
+        })
+        .collect();
+    let noise = pipeline::scene::keypoint_noise_px(&rounded).unwrap();
+    let jitter = pipeline::scene::keypoint_jitter_px(&rounded).unwrap();
+    let total = (0.2f64.powi(2) + 1.0 / 12.0).sqrt();
+    assert!((noise / total - 1.0).abs() < 0.2, "{noise} px for {total} px of noise");
+    let quantum = 1.0 / (0.6745 * 6f64.sqrt());
+    assert!(jitter == 0.0 || (jitter - quantum).abs() < 1e-9, "jitter {jitter} px");
+    let four: Vec<_> = truth.iter().take(4).map(|t| project(&camera(), t)).collect();
+    assert!(pipeline::scene::keypoint_noise_px(&four).is_none());
 }
 
 #[test]
