@@ -3,7 +3,8 @@
 //! Directions 1 through the first camera, the ground truth projected through the
 //! real, distorted camera (as `cargo xtask eval`'s `gt`) and the real Stacked
 //! Hourglass detections (as `sh`), 2000 frames each, one thread, the lifter and
-//! Step 1 built outside the timed loop.
+//! Step 1 built outside the timed loop; and the whole-clip smoothing and refit
+//! that follow a clip's lift.
 //!
 //! `cargo bench -p xtask --bench lifter_h36m`; it reads ../shared/data/h36m and
 //! says `skipped` when the data is absent. Numbers in docs/benchmarks.md.
@@ -111,6 +112,20 @@ fn lifter(c: &mut Criterion) {
         });
         group.bench_function(format!("{name}_clip"), |b| b.iter(|| one.install(clip)));
         group.bench_function(format!("{name}_clip_two_threads"), |b| b.iter(clip));
+        // What follows the lift of a whole clip: the smoothing
+        // (`smooth_clip`) and the refit (`refit_clip`), on the lifted clip.
+        let reached = reach_thighs(camera, &lengths, &params, frames, *fps).unwrap();
+        let lifted = lift_clip(camera, &reached, &params, frames, *fps, &|| {}).unwrap();
+        let noise = pipeline::scene::keypoint_noise_px(frames);
+        group.bench_function(format!("{name}_smooth_refit"), |b| {
+            b.iter(|| {
+                let mut out = lifted.clone();
+                let (sigma, outliers) = (params.clip_smoothing_s, params.clip_smoothing_outliers);
+                pipeline::scene::smooth_clip(&mut out, *fps, sigma, outliers, &reached);
+                pipeline::refit::refit_clip(&mut out, frames, camera, &reached, &params, noise);
+                black_box(out)
+            })
+        });
     }
     group.finish();
 }

@@ -473,7 +473,8 @@ pub(crate) struct Scores {
     /// Frames whose largest bone deviates from the lifter's length by more than
     /// 1 %, and the largest relative deviation seen.
     pub(crate) bone_off: (usize, f64),
-    /// Seconds spent in whole-clip smoothing (`clip_smoothing_s`).
+    /// Seconds spent in whole-clip smoothing (`clip_smoothing_s`) and the refit
+    /// after it (`refit_anchor`).
     pub(crate) smooth_seconds: f64,
     /// LM iterations summed over the solved frames: legs, upper body.
     pub(crate) iterations: [usize; 2],
@@ -748,8 +749,9 @@ fn evaluate(
 }
 
 /// What follows the lifter for one view: the whole-clip smoothing (or, with
-/// `--lag`, the fixed-lag one; off when `clip_smoothing_s` is 0), then the
-/// `--oracle-floor` diagnostic. The smoothing is timed into `sc`.
+/// `--lag`, the fixed-lag one; off when `clip_smoothing_s` is 0), the refit
+/// after a whole clip's smoothing (`Params::refit_anchor`), then the
+/// `--oracle-floor` diagnostic. The smoothing and the refit are timed into `sc`.
 fn finish_view(
     sc: &mut Scores,
     view: &View,
@@ -784,6 +786,20 @@ fn finish_view(
                 lengths,
             ),
         }
+        sc.smooth_seconds += t.elapsed().as_secs_f64();
+    }
+    if params.clip_smoothing_s > 0.0 && o.lag.is_none() {
+        // The refit after the whole-clip smoothing (Params::refit_anchor).
+        let t = std::time::Instant::now();
+        let noise = pipeline::scene::keypoint_noise_px(&view.raw);
+        pipeline::refit::refit_clip(
+            &mut frames,
+            view.inputs(params),
+            &view.camera,
+            lengths,
+            params,
+            noise,
+        );
         sc.smooth_seconds += t.elapsed().as_secs_f64();
     }
     match o.oracle_floor {
@@ -1035,7 +1051,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 19] = [
+    let beyond: [(&'static str, TakeFromBase); 20] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1059,6 +1075,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+kernel", |p, b| p.terms.reprojection_cauchy_spine = b.terms.reprojection_cauchy_spine),
         ("+lateral", |p, b| p.terms.elbow_lateral = b.terms.elbow_lateral),
         ("+square", |p, b| p.terms.spine_square = b.terms.spine_square),
+        ("+refit", |p, b| p.refit_anchor = b.refit_anchor),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1309,7 +1326,8 @@ mod tests {
                 "+damping",
                 "+kernel",
                 "+lateral",
-                "+square"
+                "+square",
+                "+refit"
             ]
         );
         // The paper's steps end at the paper's mode.

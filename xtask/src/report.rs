@@ -158,7 +158,7 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
     let [legs, upper] = m.iterations_per_frame();
     let _ = writeln!(
         out,
-        "LM iterations per solved frame: legs {legs:.2}, upper body {upper:.2}. Whole-clip smoothing: {:.0} frames per second (one thread; off when 0).\n",
+        "LM iterations per solved frame: legs {legs:.2}, upper body {upper:.2}. Whole-clip smoothing and refit: {:.0} frames per second (one thread; off when 0).\n",
         if m.smooth_seconds > 0.0 { m.lifted_frames as f64 / m.smooth_seconds } else { 0.0 }
     );
     let subjects: Vec<String> =

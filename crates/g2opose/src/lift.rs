@@ -251,14 +251,16 @@ pub(crate) fn undistorted(camera: &Camera, frame: &Pose2) -> (Pose2, usize) {
 /// dropped, with a note) and, for a clip whose 2D jitters more than
 /// `params.keypoint_jitter_px`, smoothed (`pipeline::scene::prepare_keypoints`,
 /// with a note). Without a frame rate in the input the smoothings assume
-/// [`ASSUMED_FPS`], noted.
+/// [`ASSUMED_FPS`], noted. The third value is the clip's keypoint noise
+/// before any smoothing (`pipeline::scene::keypoint_noise_px`; `None` for
+/// stills), for the refit (`Params::refit_anchor`).
 pub(crate) fn prepare(
     input: &Input,
     person: &[Pose2],
     camera: &Camera,
     params: &Params,
     notes: &mut Vec<String>,
-) -> (Vec<Pose2>, f64) {
+) -> (Vec<Pose2>, f64, Option<f64>) {
     let mut dropped = 0usize;
     let mut frames: Vec<Pose2> = person
         .iter()
@@ -274,7 +276,7 @@ pub(crate) fn prepare(
         ));
     }
     if input.stills {
-        return (frames, ASSUMED_FPS);
+        return (frames, ASSUMED_FPS, None);
     }
     let fps = input.fps.unwrap_or_else(|| {
         if params.clip_smoothing_s > 0.0 || params.keypoint_smoothing_s > 0.0 {
@@ -285,13 +287,14 @@ pub(crate) fn prepare(
         }
         ASSUMED_FPS
     });
+    let noise = pipeline::scene::keypoint_noise_px(&frames);
     let k = pipeline::scene::prepare_keypoints(&mut frames, fps, params);
     if let (Some(sigma), Some(jitter)) = (k.sigma_s, k.jitter_px) {
         notes.push(format!(
             "the 2D jitters by {jitter:.1} px from frame to frame: keypoints smoothed over {sigma} s before lifting (keypoint_smoothing_s)"
         ));
     }
-    (frames, fps)
+    (frames, fps, noise)
 }
 
 /// Step 1 over `frames` (undistorted): the proportions and the spine length at
@@ -349,7 +352,7 @@ pub(crate) fn lift(
 ) -> Result<Lifted, Error> {
     let pinhole = camera.without_distortion();
     let params = &options.params;
-    let (frames, fps) = prepare(input, person, camera, params, notes);
+    let (frames, fps, noise_px) = prepare(input, person, camera, params, notes);
     let (proportions, spine) = step1(
         &input.path,
         &frames,
@@ -427,6 +430,10 @@ pub(crate) fn lift(
             params.clip_smoothing_outliers,
             &lengths,
         );
+        if params.clip_smoothing_s > 0.0 {
+            // Each smoothed joint back towards its ray (Params::refit_anchor).
+            pipeline::refit::refit_clip(&mut out, &frames, &pinhole, &lengths, params, noise_px);
+        }
     }
 
     // Scale about the camera centre: the projection is unchanged.

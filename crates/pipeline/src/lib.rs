@@ -39,6 +39,7 @@ pub use crate::proportions::{
     spine_length_at_depth,
 };
 
+pub mod refit;
 pub mod scene;
 pub mod synthetic;
 

@@ -111,6 +111,27 @@ pub struct Params {
     /// smoothing it only blurs the motion (on motion-capture 2D it cost up to
     /// 3 mm, on 2 px of noise it was even). Default: 3.
     pub keypoint_jitter_px: f64,
+    /// For whole clips: after the whole-clip smoothing, refit each frame's
+    /// joints to their keypoints, their bones and, with this weight (against
+    /// reprojection's 1, both in metres at the supposed depth), the smoothed
+    /// pose ([`crate::refit::refit_clip`]). The smoothing blurs each joint off
+    /// its ray; on clean 2D the refit gives the detail back, and the anchor
+    /// keeps the smoothed clip's depth branches. `None` is off. Not in the
+    /// paper. Chosen leaving subjects out on Human3.6M (docs/pipeline.md).
+    /// Default: 0.003.
+    pub refit_anchor: Option<f64>,
+    /// The keypoint noise, pixels, at which the refit's anchor weighs twice
+    /// [`Params::refit_anchor`]: the anchor is `refit_anchor (1 + (n /
+    /// refit_noise_px)^2)` for a clip whose keypoints have `n` of noise
+    /// ([`crate::scene::keypoint_noise_px`]), so noisy keypoints pull less.
+    /// Default: 0.19.
+    pub refit_noise_px: f64,
+    /// The refit's Cauchy scale on reprojection, as a fraction of the spine
+    /// (like [`Terms::reprojection_cauchy_spine`], tighter: a joint the
+    /// smoothing moved far from its ray, a limb the smoothing averaged
+    /// across two branches, is barely pulled). 0 is a plain square.
+    /// Default: 0.005.
+    pub refit_cauchy_spine: f64,
     /// For whole clips ([`crate::lift_clip`]; not the streaming `Lifter`): lift
     /// the clip a second time backwards in time and take each frame's legs and
     /// upper body from the pass whose solve of them ended at the lower cost (not
@@ -346,6 +367,9 @@ impl Default for Params {
             clip_smoothing_outliers: Some(40.0),
             keypoint_smoothing_s: 0.1,
             keypoint_jitter_px: 3.0,
+            refit_anchor: Some(0.003),
+            refit_noise_px: 0.19,
+            refit_cauchy_spine: 0.005,
             both_directions: true,
             depth_window_s: 1.0,
             depth_quantile: 1.0,
@@ -447,6 +471,7 @@ impl Params {
         p.clip_smoothing_s = 0.0;
         p.clip_smoothing_outliers = None;
         p.keypoint_smoothing_s = 0.0;
+        p.refit_anchor = None;
         p.both_directions = false;
         p.depth_window_s = 0.0;
         p.solver_warm_damping = None;
@@ -462,6 +487,7 @@ impl Params {
             thigh_reach_quantile: None,
             clip_smoothing_s: 0.0,
             keypoint_smoothing_s: 0.0,
+            refit_anchor: None,
             both_directions: false,
             depth_window_s: 0.0,
             ..Self::default()
@@ -522,6 +548,15 @@ impl Params {
         }
         if self.clip_smoothing_outliers.is_some_and(|k| !(k.is_finite() && k > 0.0)) {
             return bad("clip_smoothing_outliers", "must be a positive number");
+        }
+        if self.refit_anchor.is_some_and(|a| !(a.is_finite() && a > 0.0)) {
+            return bad("refit_anchor", "must be a positive number");
+        }
+        if !(self.refit_noise_px.is_finite() && self.refit_noise_px > 0.0) {
+            return bad("refit_noise_px", "must be a positive number of pixels");
+        }
+        if !(self.refit_cauchy_spine.is_finite() && self.refit_cauchy_spine >= 0.0) {
+            return bad("refit_cauchy_spine", "must be a non-negative number");
         }
         if !(self.keypoint_smoothing_s.is_finite()
             && (0.0..=10.0).contains(&self.keypoint_smoothing_s))
