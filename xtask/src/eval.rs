@@ -282,6 +282,9 @@ struct View {
     /// `raw` smoothed by `pipeline::scene::prepare_keypoints` with the run's
     /// parameters, where its jitter asked for it.
     smoothed: Option<Vec<Pose2>>,
+    /// `raw`'s keypoint noise (`pipeline::scene::keypoint_noise_px`), for the
+    /// refit (`Params::refit_anchor`).
+    noise_px: Option<f64>,
     truth: Vec<[Point3<f64>; 15]>,
     /// The world's up (H36M world z) in the camera frame, for the scene diagnostics.
     up: nalgebra::Vector3<f64>,
@@ -386,6 +389,7 @@ fn load(
                 s.views.push(View {
                     action: entry.action.clone(),
                     camera,
+                    noise_px: pipeline::scene::keypoint_noise_px(&inputs),
                     raw: inputs,
                     smoothed,
                     truth,
@@ -778,28 +782,26 @@ fn finish_view(
                 v.extend(s.finish());
                 frames = v;
             }
-            None => pipeline::scene::smooth_clip(
-                &mut frames,
-                view.fps,
-                params.clip_smoothing_s,
-                params.clip_smoothing_outliers,
-                lengths,
-            ),
+            // The whole clip, then the refit after its smoothing
+            // (Params::refit_anchor).
+            None => {
+                pipeline::scene::smooth_clip(
+                    &mut frames,
+                    view.fps,
+                    params.clip_smoothing_s,
+                    params.clip_smoothing_outliers,
+                    lengths,
+                );
+                pipeline::refit::refit_clip(
+                    &mut frames,
+                    view.inputs(params),
+                    &view.camera,
+                    lengths,
+                    params,
+                    view.noise_px,
+                );
+            }
         }
-        sc.smooth_seconds += t.elapsed().as_secs_f64();
-    }
-    if params.clip_smoothing_s > 0.0 && o.lag.is_none() {
-        // The refit after the whole-clip smoothing (Params::refit_anchor).
-        let t = std::time::Instant::now();
-        let noise = pipeline::scene::keypoint_noise_px(&view.raw);
-        pipeline::refit::refit_clip(
-            &mut frames,
-            view.inputs(params),
-            &view.camera,
-            lengths,
-            params,
-            noise,
-        );
         sc.smooth_seconds += t.elapsed().as_secs_f64();
     }
     match o.oracle_floor {

@@ -430,10 +430,8 @@ pub(crate) fn lift(
             params.clip_smoothing_outliers,
             &lengths,
         );
-        if params.clip_smoothing_s > 0.0 {
-            // Each smoothed joint back towards its ray (Params::refit_anchor).
-            pipeline::refit::refit_clip(&mut out, &frames, &pinhole, &lengths, params, noise_px);
-        }
+        // Each smoothed joint back towards its ray (Params::refit_anchor).
+        pipeline::refit::refit_clip(&mut out, &frames, &pinhole, &lengths, params, noise_px);
     }
 
     // Scale about the camera centre: the projection is unchanged.

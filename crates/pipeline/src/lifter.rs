@@ -316,8 +316,7 @@ impl Lifter {
                 message: "every bone length must be positive".into(),
             });
         }
-        let f = 0.5 * (camera.intrinsics().fx() + camera.intrinsics().fy());
-        let reprojection_weight = params.terms.reprojection * (params.supposed_depth_m / f).powi(2);
+        let reprojection_weight = Self::reprojection_weight(&camera, &params);
         let legs = Self::leg_stage(&camera, &lengths_m, &params, reprojection_weight)?;
         let upper = Self::upper_stage(&camera, &lengths_m, &params, reprojection_weight)?;
         let solver = graphopt::Params {
@@ -391,7 +390,34 @@ impl Lifter {
         &self.lengths
     }
 
-    fn add_joints(
+    /// The reprojection edges' weight: `terms.reprojection` on the pixel
+    /// residual scaled to metres at the supposed depth, `(d_s / f)^2`.
+    pub(crate) fn reprojection_weight(camera: &Camera, p: &Params) -> f64 {
+        let f = 0.5 * (camera.intrinsics().fx() + camera.intrinsics().fy());
+        p.terms.reprojection * (p.supposed_depth_m / f).powi(2)
+    }
+
+    /// A Cauchy kernel at `fraction` of the spine on each edge of
+    /// `reprojection`; none when `fraction` is 0. The kernel acts on the
+    /// weighted residual, whose square root is the residual in metres at the
+    /// supposed depth times sqrt(terms.reprojection), and the spine is in
+    /// those metres too.
+    pub(crate) fn set_cauchy(
+        graph: &mut Graph,
+        reprojection: &[Option<EdgeId>; NUM_JOINTS],
+        fraction: f64,
+        spine: f64,
+        p: &Params,
+    ) {
+        if fraction > 0.0 {
+            let delta = fraction * spine * p.terms.reprojection.sqrt();
+            for id in reprojection.iter().flatten() {
+                graph.set_kernel(*id, Some(graphopt::Kernel::Cauchy { delta }));
+            }
+        }
+    }
+
+    pub(crate) fn add_joints(
         graph: &mut Graph,
         joints: &[Joint],
         vertex: &mut [Option<VertexId>; NUM_JOINTS],
@@ -401,7 +427,7 @@ impl Lifter {
         }
     }
 
-    fn add_bones(
+    pub(crate) fn add_bones(
         graph: &mut Graph,
         vertex: &[Option<VertexId>; NUM_JOINTS],
         lengths: &[f64; NUM_BONES],
@@ -419,7 +445,7 @@ impl Lifter {
         Ok(())
     }
 
-    fn add_reprojections(
+    pub(crate) fn add_reprojections(
         graph: &mut Graph,
         stage_vertex: &[Option<VertexId>; NUM_JOINTS],
         joints: &[Joint],
@@ -458,16 +484,8 @@ impl Lifter {
         }
         let free = &joints[fixed..];
         let reprojection = Self::add_reprojections(&mut graph, &vertex, free, camera, wr)?;
-        if p.terms.reprojection_cauchy_spine > 0.0 {
-            // The kernel acts on the weighted residual, whose square root is
-            // the residual in metres at the supposed depth times
-            // sqrt(terms.reprojection), and the spine is in those metres too.
-            let spine = lengths[skeleton::Bone::SPINE.index()];
-            let delta = p.terms.reprojection_cauchy_spine * spine * p.terms.reprojection.sqrt();
-            for id in reprojection.iter().flatten() {
-                graph.set_kernel(*id, Some(graphopt::Kernel::Cauchy { delta }));
-            }
-        }
+        let spine = lengths[skeleton::Bone::SPINE.index()];
+        Self::set_cauchy(&mut graph, &reprojection, p.terms.reprojection_cauchy_spine, spine, p);
         // The Waist has no parent bone; every other free joint has one.
         Self::add_bones(&mut graph, &vertex, lengths, free, p)?;
         let v = |j: Joint| vertex[j.index()].unwrap_or(VertexId::from_index(0));

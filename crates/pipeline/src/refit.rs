@@ -13,7 +13,7 @@
 //! ([`crate::scene::keypoint_noise_px`]): `anchor (1 + (noise / noise_px)^2)`.
 
 use camera::Camera;
-use constraints::{BoneLength, JointVertex, Reprojection};
+use constraints::{JointVertex, Reprojection};
 use graphopt::{
     Derivatives, Edge, EdgeId, Graph, Information, Jacobians, LinearSolver, VertexId, Vertices,
     Workspace,
@@ -21,7 +21,8 @@ use graphopt::{
 use nalgebra::{Matrix3, Vector3};
 use skeleton::{Bone, Joint, NUM_BONES, NUM_JOINTS, Pose2};
 
-use crate::lifter::Frame;
+use crate::error::Error;
+use crate::lifter::{Frame, Lifter};
 use crate::params::Params;
 
 /// LM iterations per frame: the smoothed pose is close to the refit one. On
@@ -67,13 +68,14 @@ pub fn anchor_weight(params: &Params, noise_px: Option<f64>) -> Option<f64> {
 }
 
 /// One frame's graph: the 15 joints, each with its reprojection and anchor,
-/// and the 14 bones, built once per clip.
+/// and the 14 bones, built once per clip with the lifter's own edges and
+/// weights.
 struct FrameGraph {
     graph: Graph,
     workspace: Workspace,
-    vertex: [VertexId; NUM_JOINTS],
-    reprojection: [EdgeId; NUM_JOINTS],
-    anchor: [EdgeId; NUM_JOINTS],
+    vertex: [Option<VertexId>; NUM_JOINTS],
+    reprojection: [Option<EdgeId>; NUM_JOINTS],
+    anchor: [Option<EdgeId>; NUM_JOINTS],
 }
 
 impl FrameGraph {
@@ -82,35 +84,22 @@ impl FrameGraph {
         lengths: &[f64; NUM_BONES],
         params: &Params,
         anchor: f64,
-    ) -> Result<Self, graphopt::Error> {
-        let f = 0.5 * (camera.intrinsics().fx() + camera.intrinsics().fy());
-        let wr = params.terms.reprojection * (params.supposed_depth_m / f).powi(2);
-        let spine = lengths[Bone::SPINE.index()];
-        let delta = params.refit_cauchy_spine * spine * params.terms.reprojection.sqrt();
+    ) -> Result<Self, Error> {
+        let wr = Lifter::reprojection_weight(camera, params);
         let mut graph = Graph::new();
-        let vertex = Joint::ALL.map(|_| graph.add_vertex(Vector3::new(0.0, 0.0, 1.0)));
-        let mut reprojection = [EdgeId::from_index(0); NUM_JOINTS];
-        let mut anchors = [EdgeId::from_index(0); NUM_JOINTS];
-        for j in Joint::ALL {
-            let v = vertex[j.index()];
-            let e = graph.add_edge(Reprojection::new(v, *camera, None, wr))?;
-            if delta > 0.0 {
-                graph.set_kernel(e, Some(graphopt::Kernel::Cauchy { delta }));
-            }
-            reprojection[j.index()] = e;
-            anchors[j.index()] =
-                graph.add_edge(Anchor { vertex: [v], target: Vector3::zeros(), weight: anchor })?;
-            if let (Some(bone), Some(parent)) = (j.bone(), j.parent()) {
-                let mut b = BoneLength::new(
-                    v,
-                    vertex[parent.index()],
-                    lengths[bone.index()],
-                    params.terms.bone_length,
-                );
-                b.second_order = params.solver_bone_curvature;
-                graph.add_edge(b)?;
+        let mut vertex = [None; NUM_JOINTS];
+        Lifter::add_joints(&mut graph, &Joint::ALL, &mut vertex);
+        let reprojection = Lifter::add_reprojections(&mut graph, &vertex, &Joint::ALL, camera, wr)?;
+        let spine = lengths[Bone::SPINE.index()];
+        Lifter::set_cauchy(&mut graph, &reprojection, params.refit_cauchy_spine, spine, params);
+        let mut anchors = [None; NUM_JOINTS];
+        for (id, v) in anchors.iter_mut().zip(vertex) {
+            if let Some(v) = v {
+                let edge = Anchor { vertex: [v], target: Vector3::zeros(), weight: anchor };
+                *id = Some(graph.add_edge(edge)?);
             }
         }
+        Lifter::add_bones(&mut graph, &vertex, lengths, &Joint::ALL, params)?;
         let workspace = Workspace::new(&graph, LinearSolver::Auto)?;
         Ok(Self { graph, workspace, vertex, reprojection, anchor: anchors })
     }
@@ -120,20 +109,23 @@ impl FrameGraph {
         let Some(pose) = frame.pose.as_mut() else { return };
         for j in Joint::ALL {
             let at = pose.get(j).coords;
-            if let Some(x) = self.graph.vertex_mut::<JointVertex>(self.vertex[j.index()]) {
+            let i = j.index();
+            if let Some(x) = self.vertex[i].and_then(|v| self.graph.vertex_mut::<JointVertex>(v)) {
                 *x = at;
             }
-            if let Some(e) = self.graph.edge_mut::<Reprojection>(self.reprojection[j.index()]) {
+            if let Some(e) =
+                self.reprojection[i].and_then(|e| self.graph.edge_mut::<Reprojection>(e))
+            {
                 e.observed = keypoints.get(j).map(|k| (k.pixel(), k.confidence()));
             }
-            if let Some(e) = self.graph.edge_mut::<Anchor>(self.anchor[j.index()]) {
+            if let Some(e) = self.anchor[i].and_then(|e| self.graph.edge_mut::<Anchor>(e)) {
                 e.target = at;
             }
         }
         if self.workspace.optimize(&mut self.graph, solver).is_err() {
             return;
         }
-        let solved = Joint::ALL.map(|j| self.graph.vertex::<JointVertex>(self.vertex[j.index()]));
+        let solved = self.vertex.map(|v| v.and_then(|v| self.graph.vertex::<JointVertex>(v)));
         if solved.iter().all(|p| p.is_some_and(|p| p.iter().all(|x| x.is_finite()))) {
             for (j, p) in solved.iter().enumerate() {
                 if let Some(p) = p {
@@ -151,8 +143,10 @@ impl FrameGraph {
 /// ([`crate::scene::keypoint_noise_px`] of the raw 2D). A frame whose solve
 /// fails keeps its pose. The bones are soft in the refit; with
 /// [`Params::exact_bone_lengths`] each refit pose then gets them exact
-/// ([`crate::scene::exact_lengths`]). A clip whose frame graph cannot be
-/// built (it always can: fifteen joints and their edges) is left as it is.
+/// ([`crate::scene::exact_lengths`]). The refit undoes the smoothing's blur,
+/// so without the smoothing ([`Params::clip_smoothing_s`] 0) it does nothing.
+/// A clip whose frame graph cannot be built (it always can: fifteen joints
+/// and their edges) is left as it is.
 pub fn refit_clip(
     frames: &mut [Frame],
     keypoints: &[Pose2],
@@ -162,7 +156,7 @@ pub fn refit_clip(
     noise_px: Option<f64>,
 ) {
     let Some(anchor) = anchor_weight(params, noise_px) else { return };
-    if frames.iter().all(|f| f.pose.is_none()) {
+    if params.clip_smoothing_s <= 0.0 || frames.iter().all(|f| f.pose.is_none()) {
         return;
     }
     let Ok(mut g) = FrameGraph::new(camera, lengths, params, anchor) else { return };

@@ -387,11 +387,11 @@ pub fn keypoint_noise_px(frames: &[skeleton::Pose2]) -> Option<f64> {
     let (mut d1, mut d2) = (Vec::new(), Vec::new());
     for w in frames.windows(5) {
         for j in 0..skeleton::NUM_JOINTS {
-            let p: Option<Vec<Vector2<f64>>> =
-                w.iter().map(|f| f.joints[j].map(|k| k.pixel().coords)).collect();
-            let Some(p) = p else { continue };
-            let one = p[1] - 2.0 * p[2] + p[3];
-            let two = p[0] - 2.0 * p[2] + p[4];
+            let p: [Option<Vector2<f64>>; 5] =
+                std::array::from_fn(|k| w[k].joints[j].map(|k| k.pixel().coords));
+            let [Some(a), Some(b), Some(c), Some(d), Some(e)] = p else { continue };
+            let one = b - 2.0 * c + d;
+            let two = a - 2.0 * c + e;
             d1.extend([one.x * one.x, one.y * one.y]);
             d2.extend([two.x * two.x, two.y * two.y]);
         }
