@@ -477,6 +477,11 @@ pub(crate) struct Scores {
     /// Frames whose largest bone deviates from the lifter's length by more than
     /// 1 %, and the largest relative deviation seen.
     pub(crate) bone_off: (usize, f64),
+    /// Per view with a floor: the metric scale from the true camera height
+    /// over the true scale, less 1, with the floor's normal (a) the truth's,
+    /// (b) from the true pitch without roll, (c) from [`pipeline::scene::torso_up`];
+    /// then (c)'s pitch error, degrees.
+    pub(crate) floor_scale: Vec<[f64; 4]>,
     /// Seconds spent in whole-clip smoothing (`clip_smoothing_s`) and the refit
     /// after it (`refit_anchor`).
     pub(crate) smooth_seconds: f64,
@@ -490,6 +495,25 @@ pub(crate) struct Scores {
 }
 
 impl Scores {
+    /// For each column of [`Scores::floor_scale`], its 10th, 50th and 90th
+    /// percentiles over the views and the median of its absolute value; the
+    /// scale errors in percent, the pitch error in degrees. `None` without a
+    /// view with a floor.
+    pub(crate) fn floor_scale_percentiles(&self) -> Option<[[f64; 4]; 4]> {
+        if self.floor_scale.is_empty() {
+            return None;
+        }
+        Some(std::array::from_fn(|i| {
+            let unit = if i < 3 { 100.0 } else { 1.0 };
+            let mut v: Vec<f64> = self.floor_scale.iter().map(|e| unit * e[i]).collect();
+            v.sort_by(f64::total_cmp);
+            let at = |v: &[f64], q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+            let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+            a.sort_by(f64::total_cmp);
+            [at(&v, 0.1), at(&v, 0.5), at(&v, 0.9), at(&a, 0.5)]
+        }))
+    }
+
     /// Eq. 37 over the kept frames, each frame scaled by its own lifted Waist
     /// depth, mm.
     pub(crate) fn own_depth_average(&self) -> f64 {
@@ -746,6 +770,7 @@ fn evaluate(
             if params.tracks_depth() || o.oracle_depth {
                 first_at_supposed_depth(&mut out, &mut lengths, params.supposed_depth_m);
             }
+            sc.floor_scale.extend(floor_scale(view, &out, &lengths, params));
             score_view(&mut sc, &s.name, view, &out, &lengths, params, o.oracle_branches.as_ref());
         }
     }
@@ -868,6 +893,46 @@ fn oracle_branches(
         out.positions_m[j.index()] = best;
     }
     out
+}
+
+/// The metric scale that a known camera height gives a lifted view, against
+/// the true scale ([`Scores::floor_scale`]). The true scale is the median over
+/// the frames of the true Waist depth over the lifted one.
+fn floor_scale(
+    view: &View,
+    out: &[pipeline::Frame],
+    lengths: &[f64; 14],
+    params: &Params,
+) -> Option<[f64; 4]> {
+    use pipeline::scene::{Floor, floor_under, mounting_up, torso_up};
+    let inputs = view.inputs(params);
+    let mut ratios: Vec<f64> = out
+        .iter()
+        .zip(&view.truth)
+        .filter_map(|(f, t)| f.pose.map(|p| t[0].z / p.positions_m[0].z))
+        .filter(|k| k.is_finite())
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let k_true = *ratios.get(ratios.len() / 2)?;
+    let poses = || {
+        out.iter().zip(inputs).filter_map(|(f, p2)| {
+            let shown = [p2.get(Joint::LeftAnkle).is_some(), p2.get(Joint::RightAnkle).is_some()];
+            f.pose.as_ref().map(|p| (p, shown))
+        })
+    };
+    let height_m = -view.floor_m;
+    let error = |up: nalgebra::Unit<nalgebra::Vector3<f64>>| {
+        floor_under(poses(), up, lengths[0]).map(|f| height_m / f.camera_height() / k_true - 1.0)
+    };
+    let truth = Floor { up: nalgebra::Unit::new_normalize(view.up), offset: view.floor_m };
+    let estimated = torso_up(out.iter().filter_map(|f| f.pose.as_ref()))?;
+    let pitch_error = Floor { up: estimated, offset: 0.0 }.pitch_deg() - truth.pitch_deg();
+    Some([
+        error(truth.up)?,
+        error(mounting_up(truth.pitch_deg(), 0.0))?,
+        error(estimated)?,
+        pitch_error,
+    ])
 }
 
 /// Diagnostic (`--oracle-floor PITCH_ERROR_DEG`): each frame's legs re-chosen
@@ -1231,8 +1296,9 @@ pub(crate) struct Summary<'a> {
 }
 
 /// The keys an evaluation report must have (issue 6), as JSON pointers.
-const REPORT_KEYS: [&str; 16] = [
+const REPORT_KEYS: [&str; 17] = [
     "/input",
+    "/floor_scale_error/true_pitch_no_roll/p50",
     "/subjects",
     "/frames_total",
     "/frames_evaluated",

@@ -172,6 +172,20 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         m.bone_off.0,
         100.0 * m.bone_off.1
     );
+    if let Some([normal, pitch, torso, torso_pitch]) = m.floor_scale_percentiles() {
+        let line = |[p10, p50, p90, abs]: [f64; 4]| {
+            format!("{p10:+.1} / {p50:+.1} / {p90:+.1} (median |.| {abs:.1})")
+        };
+        let _ = writeln!(
+            out,
+            "Metric scale from the true camera height (`pipeline::scene::floor_under`), error % at the 10th / 50th / 90th percentile of the {} views: with the true floor normal {}; with the true pitch and no roll {}; with the torso's up (`torso_up`) {}; the torso's pitch error, degrees {}.\n",
+            m.floor_scale.len(),
+            line(normal),
+            line(pitch),
+            line(torso),
+            line(torso_pitch)
+        );
+    }
     let errors = m.depth_errors();
     let depth: Vec<String> = Joint::ALL[1..]
         .iter()
@@ -340,6 +354,17 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
             "swapped_legs": m.swapped_legs, "failed": m.failed,
             "reprojection_px": { "median": q[0], "p90": q[1], "p99": q[2], "max": q[3] },
         },
+        "floor_scale_error": m.floor_scale_percentiles().map(|[normal, pitch, torso, torso_pitch]| {
+            let q = |[p10, p50, p90, abs]: [f64; 4]| json!({"p10": p10, "p50": p50, "p90": p90, "median_abs": abs});
+            json!({
+                "note": "percent; the metric scale from the true camera height over the true scale, less 1, per view; torso_pitch_error in degrees",
+                "views": m.floor_scale.len(),
+                "true_normal": q(normal),
+                "true_pitch_no_roll": q(pitch),
+                "torso_up": q(torso),
+                "torso_pitch_error_deg": q(torso_pitch),
+            })
+        }),
         "joint_mapping": Value::Object(mapping(s).into_iter().collect()),
         "params": s.params.to_ron().unwrap_or_default(),
         "paper": {

@@ -50,7 +50,13 @@ pub(crate) fn lift_demo() -> Result<Summary, Error> {
     let params = pipeline::Params::default();
     let tracks_depth = params.tracks_depth();
     let mut d_s = params.supposed_depth_m;
-    let options = lift::Options { params, height_m: None, progress: false, proportions: None };
+    let options = lift::Options {
+        params,
+        height_m: None,
+        mounting: None,
+        progress: false,
+        proportions: None,
+    };
     let lifted = lift::lift(&input, &input.frames, &camera, &options, &mut Vec::new())?;
     // A Waist that follows the person's depth puts the clip at the scale of its
     // bones: Eq. 37 then takes the first frame's Waist as the supposed depth,

@@ -48,8 +48,37 @@ pub(crate) struct Lifted {
     pub(crate) fps: Option<f64>,
     /// Lifting speed on this run, frames per second (one thread, no I/O).
     pub(crate) lifting_fps: f64,
+    /// The floor under the person, with `--camera-height` (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) floor: Option<FloorInfo>,
     /// The frames.
     pub(crate) frames: Vec<LiftedFrame>,
+}
+
+/// The floor that set the scale (`--camera-height`), in the camera frame of
+/// `joints_m`: the points `X` with `up . X = -camera_height_m`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct FloorInfo {
+    /// The floor's unit normal, pointing up, from the given pitch and roll.
+    pub(crate) up: [f64; 3],
+    /// The camera centre's height above the floor, metres: the one given.
+    pub(crate) camera_height_m: f64,
+    /// Degrees the optical axis points below level, as given.
+    pub(crate) pitch_deg: f64,
+    /// Degrees from the image's up to the floor's up, towards the image's right.
+    pub(crate) roll_deg: f64,
+}
+
+/// Where the camera is mounted above the floor (`--camera-height`,
+/// `--camera-pitch`, `--camera-roll`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Mounting {
+    /// Metres above the floor.
+    pub(crate) height_m: f64,
+    /// Degrees below level.
+    pub(crate) pitch_deg: f64,
+    /// Degrees, positive when the floor's up leans towards the image's right.
+    pub(crate) roll_deg: f64,
 }
 
 /// Where the 2D came from.
@@ -220,6 +249,8 @@ pub(crate) struct Options {
     pub(crate) params: Params,
     /// The person's height, metres, to set the scale.
     pub(crate) height_m: Option<f64>,
+    /// The camera's mounting, to set the scale from the floor instead.
+    pub(crate) mounting: Option<Mounting>,
     /// Show a progress bar (when stderr is a terminal).
     pub(crate) progress: bool,
     /// Bone proportions from elsewhere (several views' Step 1) instead of this
@@ -435,12 +466,26 @@ pub(crate) fn lift(
     }
 
     // Scale about the camera centre: the projection is unchanged.
-    let (scale, k) = match options.height_m {
-        Some(h) => {
+    let supposed = Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m };
+    let mut floor = None;
+    let (scale, k) = match (options.height_m, options.mounting) {
+        (Some(h), _) => {
             let target = lengths_for_height(&proportions, h);
             (Scale { kind: "height".into(), value: h }, target[0] / lengths[0])
         }
-        None => (Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m }, 1.0),
+        (None, Some(m)) => {
+            match scale_from_floor(&out, &frames, &lengths, m, input.stills) {
+                Ok((k, info)) => {
+                    floor = Some(info);
+                    (Scale { kind: "camera_height".into(), value: m.height_m }, k)
+                }
+                Err(why) => {
+                    notes.push(format!("warning: --camera-height not applied: {why}; the scale is the supposed depth's"));
+                    (supposed, 1.0)
+                }
+            }
+        }
+        (None, None) => (supposed, 1.0),
     };
     // A still with a height is scaled to it from its own spine.
     let k_of = |index: usize| match (spines.get(index), options.height_m) {
@@ -476,6 +521,45 @@ pub(crate) fn lift(
         bone_lengths_m: lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
         fps: input.fps,
         lifting_fps: frames.len() as f64 / seconds.max(1e-9),
+        floor,
         frames: lifted_frames,
     })
+}
+
+/// The factor that puts a lifted clip's camera `mounting.height_m` above the
+/// floor under its ankles (`pipeline::scene::floor_under`, with the normal
+/// the mounting's pitch and roll give), and that floor; why not, where the
+/// clip cannot give one.
+fn scale_from_floor(
+    out: &[pipeline::Frame],
+    frames: &[Pose2],
+    lengths: &[f64; NUM_BONES],
+    mounting: Mounting,
+    stills: bool,
+) -> Result<(f64, FloorInfo), String> {
+    use pipeline::scene::{MIN_FLOOR_FRAMES, floor_under, mounting_up};
+    if stills {
+        return Err("stills are scaled one by one, and one floor needs a clip".into());
+    }
+    let up = mounting_up(mounting.pitch_deg, mounting.roll_deg);
+    let poses = out.iter().zip(frames).filter_map(|(f, p2)| {
+        let shown = [Joint::LeftAnkle, Joint::RightAnkle].map(|j| p2.get(j).is_some());
+        f.pose.as_ref().filter(|_| shown.contains(&true)).map(|p| (p, shown))
+    });
+    let floor = floor_under(poses, up, lengths[0])
+        .ok_or_else(|| format!("fewer than {MIN_FLOOR_FRAMES} frames show an ankle"))?;
+    let height = floor.camera_height();
+    if !(height.is_finite() && height > 1e-3) {
+        return Err(format!(
+            "the ankles lie level with or above the camera at a pitch of {}°: check --camera-pitch",
+            mounting.pitch_deg
+        ));
+    }
+    let info = FloorInfo {
+        up: [up.x, up.y, up.z],
+        camera_height_m: mounting.height_m,
+        pitch_deg: mounting.pitch_deg,
+        roll_deg: mounting.roll_deg,
+    };
+    Ok((mounting.height_m / height, info))
 }

@@ -49,6 +49,7 @@ enum Command {
     #[command(after_help = "Examples:
   g2opose lift --input openpose_json/ --image-size 1920x1080 --output poses.json
   g2opose lift --input results.json --camera camera.ron --height 1.75 --output poses.bvh
+  g2opose lift --input results.json --camera camera.ron --camera-height 2.1 --camera-pitch 15 -o poses.json
   cat frames.json | g2opose lift --input - --image-size 1280x720 --to csv > poses.csv")]
     Lift(LiftArgs),
     /// Draw a lifted frame: the 2D input, the 3D from the camera and from the side.
@@ -120,6 +121,18 @@ struct LiftArgs {
     /// placed about `supposed_depth_m` (5 m) from the camera.
     #[arg(long)]
     height: Option<f64>,
+    /// The camera centre's height above the floor, metres: sets the metric
+    /// scale from the floor under the person's ankles. Needs --camera-pitch.
+    #[arg(long, requires = "camera_pitch", conflicts_with = "height")]
+    camera_height: Option<f64>,
+    /// Degrees the camera looks down from level (negative: up), with
+    /// --camera-height.
+    #[arg(long, requires = "camera_height", allow_negative_numbers = true)]
+    camera_pitch: Option<f64>,
+    /// Degrees the camera is rolled: from the image's up to the floor's up,
+    /// positive towards the image's right, with --camera-height.
+    #[arg(long, requires = "camera_height", allow_negative_numbers = true, default_value_t = 0.0)]
+    camera_roll: f64,
     /// With `--input - --to jsonl`: the frames with a person held for Step 1
     /// before the first lifted frame is written.
     #[arg(long, default_value_t = 50)]
@@ -237,6 +250,40 @@ fn read_params(path: Option<&Path>) -> Result<pipeline::Params, Error> {
     }
 }
 
+/// `--camera-height`, `--camera-pitch` and `--camera-roll`, checked; `None`
+/// without `--camera-height`.
+fn mounting(a: &LiftArgs) -> Result<Option<lift::Mounting>, Error> {
+    let Some(height_m) = a.camera_height else { return Ok(None) };
+    if !(height_m.is_finite() && (0.05..=100.0).contains(&height_m)) {
+        return Err(Error::Usage(format!(
+            "--camera-height {height_m}: expected metres between 0.05 and 100"
+        )));
+    }
+    let pitch_deg = a.camera_pitch.unwrap_or(0.0);
+    if !(pitch_deg.is_finite() && pitch_deg.abs() < 90.0) {
+        return Err(Error::Usage(format!(
+            "--camera-pitch {pitch_deg}: expected degrees below level, between -90 and 90"
+        )));
+    }
+    if !(a.camera_roll.is_finite() && a.camera_roll.abs() <= 90.0) {
+        return Err(Error::Usage(format!(
+            "--camera-roll {}: expected degrees between -90 and 90",
+            a.camera_roll
+        )));
+    }
+    if a.input.len() > 1 {
+        return Err(Error::Usage(
+            "--camera-height applies to one view; with several, each camera's extrinsics place the views in the world".into(),
+        ));
+    }
+    if a.input[0].as_os_str() == "-" && a.to == Some(StdoutKind::Jsonl) {
+        return Err(Error::Usage(
+            "--camera-height needs the whole clip, and --to jsonl from standard input streams it: use --height".into(),
+        ));
+    }
+    Ok(Some(lift::Mounting { height_m, pitch_deg, roll_deg: a.camera_roll }))
+}
+
 fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     let params = match a.mode {
         Some(Mode::Paper) => pipeline::Params::paper(),
@@ -248,6 +295,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     {
         return Err(Error::Usage(format!("--height {h}: expected metres between 0.3 and 3")));
     }
+    let mounting = mounting(a)?;
     // Check the output before the work, so a typo does not cost a long run.
     let kind = match (&a.output, a.to) {
         (Some(p), _) => output::Kind::of(p)?,
@@ -316,8 +364,13 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
             )));
         }
     };
-    let options =
-        lift::Options { params, height_m: a.height, progress: !a.quiet, proportions: None };
+    let options = lift::Options {
+        params,
+        height_m: a.height,
+        mounting,
+        progress: !a.quiet,
+        proportions: None,
+    };
     let (tracks, who) = people::choose(&input, a.person)?;
     if let Some(n) = who {
         note(a.quiet, &n);

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use skeleton::{NUM_BONES, NUM_JOINTS};
 
 use crate::error::Error;
-use crate::lift::{InputInfo, LIFTED_FORMAT, Lifted, LiftedFrame, Scale};
+use crate::lift::{FloorInfo, InputInfo, LIFTED_FORMAT, Lifted, LiftedFrame, Scale};
 
 /// The format tag of lifted files of every person.
 pub(crate) const LIFTED_FORMAT_V2: &str = "g2opose-lifted-v2";
@@ -135,6 +135,9 @@ pub(crate) struct LiftedPerson {
     pub(crate) scale: Scale,
     /// Bone `k` runs from `parents[k + 1]` to joint `k + 1`; metres, after scaling.
     pub(crate) bone_lengths_m: Vec<f64>,
+    /// The floor under this person, with `--camera-height` (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) floor: Option<FloorInfo>,
     /// The frames, a gap where this person is unseen.
     pub(crate) frames: Vec<LiftedFrame>,
 }
@@ -164,6 +167,7 @@ impl LiftedClip {
                     id,
                     scale: l.scale,
                     bone_lengths_m: l.bone_lengths_m,
+                    floor: l.floor,
                     frames: l.frames,
                 })
                 .collect(),
@@ -186,6 +190,7 @@ impl LiftedClip {
             bone_lengths_m: p.bone_lengths_m.clone(),
             fps: self.fps,
             lifting_fps: self.lifting_fps,
+            floor: p.floor.clone(),
             frames: p.frames.clone(),
         }
     }

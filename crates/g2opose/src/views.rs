@@ -249,6 +249,7 @@ pub(crate) fn run(
         let options = lift::Options {
             params: params.clone(),
             height_m: a.height,
+            mounting: None,
             progress: false,
             proportions,
         };

@@ -1858,3 +1858,227 @@ fn a_jittery_clip_is_smoothed_before_lifting_and_says_so() {
     let (said, _) = lift(&steady, &[]);
     assert!(!said.contains("smoothed"), "{said}");
 }
+
+#[test]
+fn camera_height_sets_the_metric_scale_from_the_floor() {
+    use pipeline::scene::{floor_under, mounting_up};
+    let dir = scratch("camera-height");
+    // The synthetic person seen by a camera 12 degrees below level, rolled
+    // by 2: the poses turned about the camera centre (docs/cli.md).
+    let (pitch, roll) = (12.0, 2.0);
+    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), f64::to_radians(roll))
+        * Rotation3::from_axis_angle(&Vector3::x_axis(), f64::to_radians(pitch));
+    let truth: Vec<skeleton::Pose3> = pipeline::synthetic::motion(300, 4.5)
+        .iter()
+        .map(|p| skeleton::Pose3 { positions_m: p.positions_m.map(|x| turn * x) })
+        .collect();
+    let up = mounting_up(pitch, roll);
+    let spine = pipeline::synthetic::LENGTHS_M[0];
+    let height =
+        floor_under(truth.iter().map(|p| (p, [true, true])), up, spine).unwrap().camera_height();
+    let own = json!({
+        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000], "fps": 50,
+        "frames": truth.iter().map(|p| {
+            let p2 = pipeline::observe(&camera(), &p.positions_m);
+            Value::Array(p2.joints.iter().map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9]))).collect())
+        }).collect::<Vec<_>>(),
+    });
+    let input = dir.join("own.json");
+    write(&input, &own);
+    let camera_file = dir.join("camera.ron");
+    std::fs::write(&camera_file, CAMERA_RON).unwrap();
+    let lift = |extra: &[&str]| {
+        let mut args =
+            vec!["lift", "-i", input.to_str().unwrap(), "-c", camera_file.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (serde_json::from_slice::<Value>(&o.stdout).unwrap(), stderr(&o))
+    };
+    let h = format!("{height}");
+    let (mounted, _) =
+        lift(&["-q", "--camera-height", &h, "--camera-pitch", "12", "--camera-roll", "2"]);
+    let person = one(&mounted);
+    assert_eq!(person["scale"]["kind"], "camera_height");
+    let near = |v: &Value, x: f64| (v.as_f64().unwrap() - x).abs() < 1e-12;
+    assert!(near(&person["scale"]["value"], height));
+    let floor = &person["floor"];
+    assert!(near(&floor["camera_height_m"], height) && near(&floor["pitch_deg"], 12.0));
+    let got: Vec<f64> =
+        floor["up"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((got[0] - up.x).abs() + (got[1] - up.y).abs() + (got[2] - up.z).abs() < 1e-12);
+    // The lifted person is the true size and at the true depth, within 5 %.
+    let lengths: Vec<f64> =
+        person["bone_lengths_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((lengths[0] / spine - 1.0).abs() < 0.05, "spine {} m against {spine}", lengths[0]);
+    let mut depth: Vec<f64> =
+        (0..300).map(|f| person_joints(person, f)[2] / truth[f].positions_m[0].z).collect();
+    depth.sort_by(f64::total_cmp);
+    assert!((depth[150] - 1.0).abs() < 0.05, "Waist depth ratio {}", depth[150]);
+    // Without the mounting the scale is the supposed depth's, and the poses
+    // are the same up to scale about the camera centre.
+    let (plain, _) = lift(&["-q"]);
+    assert_eq!(one(&plain)["scale"]["kind"], "supposed_depth");
+    assert!(one(&plain).get("floor").is_none());
+    let k = lengths[0] / one(&plain)["bone_lengths_m"][0].as_f64().unwrap();
+    let (a, b) = (joints_of(&plain, 100), person_joints(person, 100));
+    assert!(a.iter().zip(&b).all(|(a, b)| (b - k * a).abs() < 1e-9));
+    // A clip that shows its ankles in only 5 frames keeps the supposed depth,
+    // and says so.
+    let no_feet = json!({
+        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000],
+        "frames": own["frames"].as_array().unwrap().iter().enumerate().map(|(i, f)| {
+            let mut f = f.clone();
+            for j in [Joint::LeftAnkle, Joint::RightAnkle] {
+                if i >= 5 {
+                    f[j.index()] = json!([0, 0, 0]);
+                }
+            }
+            f
+        }).collect::<Vec<_>>(),
+    });
+    let footless = dir.join("footless.json");
+    write(&footless, &no_feet);
+    let o = run(&[
+        "lift",
+        "-i",
+        footless.to_str().unwrap(),
+        "-c",
+        camera_file.to_str().unwrap(),
+        "--camera-height",
+        "2",
+        "--camera-pitch",
+        "12",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--camera-height not applied"), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(one(&v)["scale"]["kind"], "supposed_depth");
+    // Bad mountings are usage errors that name the flag.
+    let out = dir.join("out.json");
+    let i = input.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    rejects(
+        &["lift", "-i", i, "-o", o, "--camera-height", "500", "--camera-pitch", "10"],
+        &out,
+        "--camera-height 500",
+        2,
+    );
+    rejects(
+        &["lift", "-i", i, "-o", o, "--camera-height", "2", "--camera-pitch", "95"],
+        &out,
+        "--camera-pitch 95",
+        2,
+    );
+    rejects(
+        &["lift", "-i", "-", "--to", "jsonl", "--camera-height", "2", "--camera-pitch", "10"],
+        &out,
+        "--camera-height needs the whole clip",
+        2,
+    );
+    for args in [
+        vec!["lift", "-i", i, "-o", o, "--camera-pitch", "10"],
+        vec!["lift", "-i", i, "-o", o, "--camera-height", "2"],
+        vec![
+            "lift",
+            "-i",
+            i,
+            "-o",
+            o,
+            "--camera-height",
+            "2",
+            "--camera-pitch",
+            "10",
+            "--height",
+            "1.7",
+        ],
+    ] {
+        let r = run(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
+        assert!(!out.exists() || std::fs::read_to_string(&out).unwrap() == "previous result");
+    }
+}
+
+#[test]
+fn real_h36m_detections_take_their_scale_from_the_camera_mounting() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/h36m");
+    let file = data.join("detections/S1_Directions_1.54138969.sh2d.json");
+    if !file.exists() {
+        eprintln!("skipped: {} is absent", file.display());
+        return;
+    }
+    // The camera's mounting from its extrinsics: the world's up (+z) in the
+    // camera frame, and the camera centre's height above the floor (z = 0).
+    let cameras = read_json(&data.join("cameras.json"));
+    let e = cameras["extrinsics"]["S1"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["camera_id"] == "54138969")
+        .unwrap();
+    let m = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|x| {
+                x.as_array().map_or_else(
+                    || vec![x.as_f64().unwrap()],
+                    |r| r.iter().map(|y| y.as_f64().unwrap()).collect(),
+                )
+            })
+            .collect()
+    };
+    let (r, t) = (m(&e["R"]), m(&e["t_mm"]));
+    let up = Vector3::new(r[2], r[5], r[8]);
+    let height = -up.dot(&Vector3::new(t[0], t[1], t[2])) / 1000.0;
+    let pitch = (-up.z).asin().to_degrees();
+    let roll = up.x.atan2(-up.y).to_degrees();
+    // The true Waist depth in this camera, from the motion capture.
+    let truth = read_json(&data.join("S1_Directions_1.json"));
+    let p = m(&truth["positions_mm"]);
+    let mut depth: Vec<f64> = p
+        .chunks(17 * 3)
+        .map(|f| (r[6] * f[0] + r[7] * f[1] + r[8] * f[2] + t[2]) / 1000.0)
+        .collect();
+    depth.sort_by(f64::total_cmp);
+    let true_depth = depth[depth.len() / 2];
+    let dir = scratch("h36m-mounting");
+    let out = dir.join("s1.json");
+    let lifted_depth = |pitch: f64| {
+        let (h, p, rl) = (format!("{height}"), format!("{pitch}"), format!("{roll}"));
+        let args = [
+            "lift",
+            "-q",
+            "-i",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--camera-height",
+            &h,
+            "--camera-pitch",
+            &p,
+            "--camera-roll",
+            &rl,
+        ];
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = read_json(&out);
+        assert_eq!(one(&v)["scale"]["kind"], "camera_height");
+        let mut z: Vec<f64> = one(&v)["frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|f| f["joints_m"][0][2].as_f64())
+            .collect();
+        z.sort_by(f64::total_cmp);
+        z[z.len() / 2] / true_depth
+    };
+    // The real detections at the true mounting: within 4 % of the true depth
+    // (1.6 % when written; docs/pipeline.md).
+    let k = lifted_depth(pitch);
+    assert!((k - 1.0).abs() < 0.04, "depth ratio {k} at pitch {pitch}");
+    // Five degrees of pitch off move it by more than 20 %: why the pitch is
+    // given, not estimated from the clip.
+    let off = lifted_depth(pitch - 5.0);
+    assert!(off > 1.2, "depth ratio {off} at pitch {}", pitch - 5.0);
+}

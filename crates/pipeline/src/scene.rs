@@ -35,6 +35,94 @@ impl Floor {
     pub fn height(&self, p: &Point3<f64>) -> f64 {
         self.up.dot(&p.coords) - self.offset
     }
+
+    /// The camera's height above the floor, metres (the camera centre is the
+    /// origin).
+    pub fn camera_height(&self) -> f64 {
+        -self.offset
+    }
+
+    /// The camera's pitch: degrees its optical axis points below level.
+    pub fn pitch_deg(&self) -> f64 {
+        (-self.up.z).clamp(-1.0, 1.0).asin().to_degrees()
+    }
+
+    /// The camera's roll: degrees from the image's up (`-y`) to the floor's
+    /// up, positive towards the image's right (`+x`).
+    pub fn roll_deg(&self) -> f64 {
+        self.up.x.atan2(-self.up.y).to_degrees()
+    }
+}
+
+/// The floor's up direction in the frame of a camera mounted `pitch_deg`
+/// below level and rolled by `roll_deg` ([`Floor::pitch_deg`],
+/// [`Floor::roll_deg`]): `(cos p sin r, -cos p cos r, -sin p)`.
+pub fn mounting_up(pitch_deg: f64, roll_deg: f64) -> Unit<Vector3<f64>> {
+    let (p, r) = (pitch_deg.to_radians(), roll_deg.to_radians());
+    Unit::new_normalize(Vector3::new(p.cos() * r.sin(), -p.cos() * r.cos(), -p.sin()))
+}
+
+/// The up direction a clip's poses suggest, for a camera without roll: the
+/// mean of their unit torso directions (Waist to Neck), without its `x`
+/// component. On Human3.6M's truth it is 4.9° off the floor's normal at the
+/// median and 12° at the 90th percentile per sequence and camera, from the
+/// lifted poses more (docs/pipeline.md, "The floor and the camera's
+/// height"): a rough pitch, not one to scale by. `None` without a pose.
+pub fn torso_up<'a>(poses: impl IntoIterator<Item = &'a Pose3>) -> Option<Unit<Vector3<f64>>> {
+    let mut sum = Vector3::zeros();
+    for p in poses {
+        let v = p.get(Joint::Neck) - p.get(Joint::Waist);
+        let n = v.norm();
+        if n > 1e-9 && n.is_finite() {
+            sum += v / n;
+        }
+    }
+    sum.x = 0.0;
+    Unit::try_new(sum, 1e-9)
+}
+
+/// The ankle joint's height above the floor as a fraction of the spine (Waist
+/// to Neck) of a person standing: Drillis and Contini's ankle at `0.039 H`
+/// against the spine's `0.288 H` ([`crate::default_proportions`]).
+pub const ANKLE_HEIGHT_SPINE: f64 = 0.039 / 0.288;
+
+/// The quantile of the frames' lower-ankle heights that [`floor_under`]
+/// takes as the ankles' contact height.
+pub const FLOOR_ANKLE_QUANTILE: f64 = 0.25;
+
+/// The fewest frames showing an ankle from which [`floor_under`] places a
+/// floor.
+pub const MIN_FLOOR_FRAMES: usize = 10;
+
+/// The floor with normal `up` under a clip's poses: each frame's lower ankle
+/// (of those `shown`) has a height along `up`, the floor lies
+/// [`ANKLE_HEIGHT_SPINE`] `* spine_m` below the [`FLOOR_ANKLE_QUANTILE`] of
+/// those heights. A person stands, walks or sits with a foot on the floor in
+/// most frames; a jump, a raised foot or a noisy frame lies above the
+/// quantile, and only the lowest quarter of frames can pull it down. `None`
+/// with fewer than [`MIN_FLOOR_FRAMES`] such frames or a height that is not
+/// finite.
+pub fn floor_under<'a>(
+    poses: impl IntoIterator<Item = (&'a Pose3, [bool; 2])>,
+    up: Unit<Vector3<f64>>,
+    spine_m: f64,
+) -> Option<Floor> {
+    let mut heights = Vec::new();
+    for (pose, shown) in poses {
+        let lowest = [Joint::LeftAnkle, Joint::RightAnkle]
+            .iter()
+            .zip(shown)
+            .filter(|(_, s)| *s)
+            .map(|(j, _)| up.dot(&pose.get(*j).coords))
+            .filter(|h| h.is_finite())
+            .reduce(f64::min);
+        heights.extend(lowest);
+    }
+    if heights.len() < MIN_FLOOR_FRAMES || !spine_m.is_finite() {
+        return None;
+    }
+    let contact = crate::proportions::quantile_of(&mut heights, FLOOR_ANKLE_QUANTILE)?;
+    Some(Floor { up, offset: contact - ANKLE_HEIGHT_SPINE * spine_m })
 }
 
 /// Weights of [`choose_legs`], metres of floor distance.

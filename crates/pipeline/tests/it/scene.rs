@@ -1,11 +1,13 @@
 //! The scene rules: the ankle's deeper solution, the leg choice against a
-//! floor, the anthropometric bounds of Step 1, and the person's depth.
+//! floor, the floor under a clip and the camera's mounting, the anthropometric
+//! bounds of Step 1, and the person's depth.
 
 use camera::dual_point;
 use constraints::Side;
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::{Point3, Rotation3, Unit, Vector3};
 use pipeline::scene::{
-    Floor, LegChoice, choose_legs, deeper_leaf, depth_track, farthest_depth, leg_candidates,
+    ANKLE_HEIGHT_SPINE, Floor, LegChoice, MIN_FLOOR_FRAMES, choose_legs, deeper_leaf, depth_track,
+    farthest_depth, leg_candidates, mounting_up, torso_up,
 };
 use pipeline::{Params, recover_proportions, synthetic};
 use proptest::prelude::*;
@@ -594,4 +596,111 @@ fn the_depth_track_follows_the_person_and_ignores_frames_that_miss_a_limb() {
         f.joints[Joint::Waist.index()] = None;
     }
     assert_eq!(depth_track(&frames, &camera(), &lengths, &params, synthetic::FPS), None);
+}
+
+/// The synthetic motion seen by a camera mounted `pitch_deg` below level and
+/// rolled by `roll_deg`: each pose rotated about the camera centre so that the
+/// body's up, the level camera's `-y`, becomes [`mounting_up`].
+fn mounted(poses: &[Pose3], pitch_deg: f64, roll_deg: f64) -> Vec<Pose3> {
+    let r = Rotation3::from_axis_angle(&Vector3::z_axis(), roll_deg.to_radians())
+        * Rotation3::from_axis_angle(&Vector3::x_axis(), pitch_deg.to_radians());
+    poses.iter().map(|p| Pose3 { positions_m: p.positions_m.map(|x| r * x) }).collect()
+}
+
+/// Every pose with both ankles shown.
+fn shown(poses: &[Pose3]) -> impl Iterator<Item = (&Pose3, [bool; 2])> {
+    poses.iter().map(|p| (p, [true, true]))
+}
+
+proptest! {
+    #[test]
+    fn a_mounting_gives_back_its_pitch_and_roll(pitch in -85.0f64..85.0, roll in -85.0f64..85.0) {
+        let up = mounting_up(pitch, roll);
+        let floor = Floor { up, offset: -1.5 };
+        prop_assert!((floor.pitch_deg() - pitch).abs() < 1e-9);
+        prop_assert!((floor.roll_deg() - roll).abs() < 1e-9);
+        prop_assert!((floor.camera_height() - 1.5).abs() < 1e-12);
+        // The level camera's up, turned as `mounted` turns the poses.
+        let turned = mounted(
+            &[Pose3 { positions_m: [Point3::new(0.0, -1.0, 0.0); 15] }],
+            pitch,
+            roll,
+        )[0]
+        .positions_m[0];
+        prop_assert!((turned.coords - up.into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_floor_under_a_clip_turns_and_scales_with_its_camera(
+        pitch in -20.0f64..45.0,
+        roll in -15.0f64..15.0,
+        scale in 0.3f64..3.0,
+    ) {
+        let spine = synthetic::LENGTHS_M[0];
+        let level = synthetic::motion(200, 4.5);
+        let at_level = pipeline::scene::floor_under(shown(&level), mounting_up(0.0, 0.0), spine)
+            .unwrap()
+            .camera_height();
+        // The camera turned about its centre keeps its height above the floor.
+        let poses = mounted(&level, pitch, roll);
+        let up = mounting_up(pitch, roll);
+        let floor = pipeline::scene::floor_under(shown(&poses), up, spine).unwrap();
+        prop_assert!((floor.camera_height() - at_level).abs() < 1e-9);
+        // The whole scene scaled about the camera centre scales the height.
+        let scaled: Vec<Pose3> =
+            poses.iter().map(|p| Pose3 { positions_m: p.positions_m.map(|x| x * scale) }).collect();
+        let big = pipeline::scene::floor_under(shown(&scaled), up, scale * spine).unwrap();
+        prop_assert!((big.camera_height() - scale * at_level).abs() < 1e-9 * scale);
+        // No joint of a standing clip lies far below its floor, and the
+        // lower ankle rests on it in a quarter of the frames.
+        let lowest = |p: &Pose3| {
+            floor.height(&p.get(Joint::LeftAnkle)).min(floor.height(&p.get(Joint::RightAnkle)))
+        };
+        let resting = poses.iter().filter(|p| lowest(p) <= ANKLE_HEIGHT_SPINE * spine + 1e-12).count();
+        prop_assert!((45..=55).contains(&resting), "{resting} of 200");
+        prop_assert!(poses.iter().all(|p| lowest(p) > 0.0));
+    }
+}
+
+#[test]
+fn the_floor_lies_under_the_lowest_quarter_of_ankles_and_needs_enough_frames() {
+    let spine = 0.5;
+    let up = mounting_up(10.0, 3.0);
+    let base = mounted(&synthetic::motion(1, 4.0), 10.0, 3.0)[0];
+    let h0 = [Joint::LeftAnkle, Joint::RightAnkle]
+        .map(|j| up.dot(&base.get(j).coords))
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    // Feet on the floor in four frames of five; in the fifth the person
+    // jumps 0.3 m.
+    let clip: Vec<Pose3> = (0..40)
+        .map(|i| {
+            let lift = if i % 5 == 0 { 0.3 } else { 0.0 };
+            Pose3 { positions_m: base.positions_m.map(|x| x + up.into_inner() * lift) }
+        })
+        .collect();
+    let floor = pipeline::scene::floor_under(shown(&clip), up, spine).unwrap();
+    assert!((floor.offset - (h0 - ANKLE_HEIGHT_SPINE * spine)).abs() < 1e-12);
+    assert_eq!(floor.up, up);
+    // Frames that show no ankle do not count; too few frames give no floor.
+    let hidden = clip.iter().map(|p| (p, [false, false]));
+    assert_eq!(pipeline::scene::floor_under(hidden, up, spine), None);
+    let few = clip.iter().take(MIN_FLOOR_FRAMES - 1).map(|p| (p, [true, false]));
+    assert_eq!(pipeline::scene::floor_under(few, up, spine), None);
+    let enough = clip.iter().take(MIN_FLOOR_FRAMES).map(|p| (p, [false, true]));
+    assert!(pipeline::scene::floor_under(enough, up, spine).is_some());
+    assert_eq!(pipeline::scene::floor_under(shown(&clip), up, f64::NAN), None);
+}
+
+#[test]
+fn the_torsos_give_a_rough_pitch_and_no_roll() {
+    let level = synthetic::motion(500, 4.5);
+    for pitch in [0.0, 15.0, 30.0] {
+        let up = torso_up(&mounted(&level, pitch, 4.0)).unwrap();
+        let floor = Floor { up, offset: 0.0 };
+        // The synthetic person leans forward by up to 8 degrees as they turn.
+        assert!((floor.pitch_deg() - pitch).abs() < 6.0, "{} against {pitch}", floor.pitch_deg());
+        assert_eq!(floor.roll_deg(), 0.0);
+    }
+    assert_eq!(torso_up(&[]), None);
 }
