@@ -530,7 +530,7 @@ pub(crate) fn lift(
 /// floor under its ankles (`pipeline::scene::floor_under`, with the normal
 /// the mounting's pitch and roll give), and that floor; why not, where the
 /// clip cannot give one.
-fn scale_from_floor(
+pub(crate) fn scale_from_floor(
     out: &[pipeline::Frame],
     frames: &[Pose2],
     lengths: &[f64; NUM_BONES],

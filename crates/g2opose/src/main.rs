@@ -276,11 +276,6 @@ fn mounting(a: &LiftArgs) -> Result<Option<lift::Mounting>, Error> {
             "--camera-height applies to one view; with several, each camera's extrinsics place the views in the world".into(),
         ));
     }
-    if a.input[0].as_os_str() == "-" && a.to == Some(StdoutKind::Jsonl) {
-        return Err(Error::Usage(
-            "--camera-height needs the whole clip, and --to jsonl from standard input streams it: use --height".into(),
-        ));
-    }
     Ok(Some(lift::Mounting { height_m, pitch_deg, roll_deg: a.camera_roll }))
 }
 
@@ -478,6 +473,7 @@ fn run_stream(
         layout: read.layout,
         warmup: a.warmup,
         height_m: a.height,
+        mounting: mounting(a)?,
     };
     let stdin = std::io::stdin().lock();
     let stdout = std::io::stdout().lock();

@@ -34,6 +34,9 @@ pub(crate) struct StreamOptions {
     /// Frames with a person held for Step 1 before the first output.
     pub(crate) warmup: usize,
     pub(crate) height_m: Option<f64>,
+    /// The camera's mounting: the scale from the floor under the warm-up's
+    /// lifted ankles.
+    pub(crate) mounting: Option<lift::Mounting>,
 }
 
 /// Lifts a JSON Lines stream from `reader` to `out`; returns the frames written.
@@ -126,12 +129,41 @@ pub(crate) fn run(
             let (proportions, spine) =
                 lift::step1(path, &frames, &pinhole, &o.params, false, None, &mut *note)?;
             let lengths = bone_lengths(&proportions, spine);
-            let k = o.height_m.map_or(1.0, |h| lengths_for_height(&proportions, h)[0] / lengths[0]);
-            let l = Lifter::new(pinhole, lengths, o.params.clone())
+            let mut l = Lifter::new(pinhole, lengths, o.params.clone())
                 .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
-            let scale = match o.height_m {
-                Some(h) => json!({"kind": "height", "value": h}),
-                None => json!({"kind": "supposed_depth", "value": o.params.supposed_depth_m}),
+            // The held frames are lifted before the header: with a mounting,
+            // the floor under them sets the scale of the whole stream.
+            let lifted = held
+                .iter()
+                .enumerate()
+                .map(|(i, (f, _))| {
+                    l.lift(f).map_err(|e| Error::input(path, format!("frame {i}: {e}")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let supposed = json!({"kind": "supposed_depth", "value": o.params.supposed_depth_m});
+            let mut floor = None;
+            let (scale, k) = match (o.height_m, o.mounting) {
+                (Some(h), _) => (
+                    json!({"kind": "height", "value": h}),
+                    lengths_for_height(&proportions, h)[0] / lengths[0],
+                ),
+                (None, Some(m)) => {
+                    let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
+                    match lift::scale_from_floor(&lifted, &frames, &lengths, m, false) {
+                        Ok((k, info)) => {
+                            floor = Some(info);
+                            (json!({"kind": "camera_height", "value": m.height_m}), k)
+                        }
+                        Err(why) => {
+                            note(format!(
+                                "warning: --camera-height not applied: {why} in the {} warm-up frame(s); the scale is the supposed depth's",
+                                held.len()
+                            ));
+                            (supposed, 1.0)
+                        }
+                    }
+                }
+                (None, None) => (supposed, 1.0),
             };
             let header = json!({
                 "format": STREAM_FORMAT,
@@ -145,6 +177,10 @@ pub(crate) fn run(
                 "bone_lengths_m": lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
                 "warmup_frames": held.len(),
             });
+            let mut header = header;
+            if let Some(f) = &floor {
+                header["floor"] = json!(f);
+            }
             if !write_line(&mut out, &header)? {
                 return Ok(written);
             }
@@ -152,9 +188,8 @@ pub(crate) fn run(
                 "Step 1 from the first {} frame(s) ({people} with a person); lifting on arrival from here",
                 held.len()
             ));
-            let mut l = l;
-            for (f, raw) in std::mem::take(&mut held) {
-                if !lift_and_write(&mut l, k, written, &f, &raw, &mut out)? {
+            for ((_, raw), f) in std::mem::take(&mut held).iter().zip(&lifted) {
+                if !write_line(&mut out, &LiftedFrame::new(written, None, f, raw, k))? {
                     return Ok(written);
                 }
                 written += 1;

@@ -1970,12 +1970,60 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
         "--camera-pitch 95",
         2,
     );
-    rejects(
-        &["lift", "-i", "-", "--to", "jsonl", "--camera-height", "2", "--camera-pitch", "10"],
-        &out,
-        "--camera-height needs the whole clip",
-        2,
-    );
+    // A stream takes its floor from its warm-up: the header says so, and
+    // every line is at that scale.
+    let lines: String = own["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| {
+            serde_json::to_string(
+                &json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "keypoints": f}),
+            )
+            .unwrap()
+                + "\n"
+        })
+        .collect();
+    let stream = |extra: &[&str]| {
+        use std::io::Write;
+        let mut args =
+            vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
+        args.extend_from_slice(extra);
+        let mut child = bin()
+            .args(&args)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Written from a thread: the child writes while it reads.
+        let mut stdin = child.stdin.take().unwrap();
+        let text = lines.clone();
+        let writer = std::thread::spawn(move || stdin.write_all(text.as_bytes()).unwrap());
+        let o = child.wait_with_output().unwrap();
+        writer.join().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        text.lines().map(|l| serde_json::from_str::<Value>(l).unwrap()).collect::<Vec<_>>()
+    };
+    let streamed = stream(&["--camera-height", &h, "--camera-pitch", "12", "--camera-roll", "2"]);
+    assert_eq!(streamed.len(), 301);
+    assert_eq!(streamed[0]["scale"]["kind"], "camera_height");
+    assert!(near(&streamed[0]["floor"]["camera_height_m"], height));
+    let plain_stream = stream(&[]);
+    assert_eq!(plain_stream[0]["scale"]["kind"], "supposed_depth");
+    assert!(plain_stream[0].get("floor").is_none());
+    let ks = streamed[0]["bone_lengths_m"][0].as_f64().unwrap()
+        / plain_stream[0]["bone_lengths_m"][0].as_f64().unwrap();
+    // The streaming lifter holds the Waist at the supposed depth, so the
+    // stream's Waist is the floor's scale times 5 m: within 5 % of the truth
+    // (0.6 % when written).
+    let waist = |v: &Value| v["joints_m"][0][2].as_f64().unwrap();
+    for i in [1, 100, 300] {
+        assert!((waist(&streamed[i]) - ks * waist(&plain_stream[i])).abs() < 1e-9);
+    }
+    let r = waist(&streamed[150]) / truth[149].positions_m[0].z;
+    assert!((r - 1.0).abs() < 0.05, "Waist depth ratio {r} in the stream");
     for args in [
         vec!["lift", "-i", i, "-o", o, "--camera-pitch", "10"],
         vec!["lift", "-i", i, "-o", o, "--camera-height", "2"],
