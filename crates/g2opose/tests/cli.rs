@@ -25,6 +25,17 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().unwrap()
 }
 
+/// The binary on `args`, its standard input, output and error piped.
+fn spawn<I: IntoIterator<Item = S>, S: AsRef<std::ffi::OsStr>>(args: I) -> std::process::Child {
+    bin()
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -444,13 +455,7 @@ fn mediapipe_own_format_h36m_and_stdin_agree() {
     assert_eq!(from_file["fps"], 25.0);
 
     // The same through stdin, as CSV.
-    let mut child = bin()
-        .args(["lift", "--input", "-", "--to", "csv"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(["lift", "--input", "-", "--to", "csv"]);
     {
         use std::io::Write;
         child
@@ -1173,23 +1178,17 @@ fn json_lines_on_stdin_stream_out_frame_by_frame() {
         };
         serde_json::to_string(&json!({"people": people})).unwrap() + "\r\n"
     };
-    let mut child = bin()
-        .args([
-            "lift",
-            "-i",
-            "-",
-            "-c",
-            camera.to_str().unwrap(),
-            "--to",
-            "jsonl",
-            "--warmup",
-            "10",
-        ])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn([
+        "lift",
+        "-i",
+        "-",
+        "-c",
+        camera.to_str().unwrap(),
+        "--to",
+        "jsonl",
+        "--warmup",
+        "10",
+    ]);
     let mut stdin = child.stdin.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
     let stdout = child.stdout.take().unwrap();
@@ -1249,13 +1248,7 @@ fn json_lines_on_stdin_stream_out_frame_by_frame() {
     let from_dir = dir.join("dir.json");
     let o = run(&strs(&lift_args(&op, &camera, &from_dir, &[])));
     assert!(o.status.success(), "{}", stderr(&o));
-    let mut child = bin()
-        .args(["lift", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "json"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(["lift", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "json"]);
     child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
     let o = child.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
@@ -1989,13 +1982,7 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
         let mut args =
             vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
         args.extend_from_slice(extra);
-        let mut child = bin()
-            .args(&args)
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
+        let mut child = spawn(&args);
         // Written from a thread: the child writes while it reads.
         let mut stdin = child.stdin.take().unwrap();
         let text = lines.clone();
