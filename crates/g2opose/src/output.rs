@@ -10,7 +10,7 @@ use skeleton::NUM_JOINTS;
 use skeleton::{Joint, Pose3};
 
 use crate::error::Error;
-use crate::lift::Lifted;
+use crate::lift::{FloorInfo, Lifted};
 use crate::people::LiftedClip;
 
 /// An output format, chosen by the output file's extension.
@@ -242,10 +242,60 @@ pub(crate) fn hierarchy(lengths: &[f64]) -> Vec<Node> {
         .collect()
 }
 
-/// Camera frame (x right, y down, z forward) to the BVH world (Y up): a half
-/// turn about x, its own inverse.
-pub(crate) fn to_bvh_world(v: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::new(v.x, -v.y, -v.z)
+/// The BVH world (Y up) against the camera frame (x right, y down, z
+/// forward): `world = rotation (camera - origin)`.
+///
+/// Without a floor it is the camera frame turned half a turn about its x
+/// axis, so a person standing in front of a level camera stands up and faces
+/// +Z. With the floor of `--camera-height` it is the floor's: Y its up, X the
+/// camera's right along the floor, Z their cross product (towards the camera,
+/// level), and the origin on the floor under the camera, so that the person
+/// stands on Y = 0 however the camera is pitched or rolled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct World {
+    rotation: Rotation3<f64>,
+    origin: Vector3<f64>,
+}
+
+impl World {
+    /// The half turn about x, for no floor.
+    const CAMERA: World = World {
+        rotation: Rotation3::from_matrix_unchecked(Matrix3::new(
+            1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0,
+        )),
+        origin: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// The world of a lifted person: its floor's, if it has one.
+    pub(crate) fn of(floor: Option<&FloorInfo>) -> World {
+        let Some(f) = floor else { return World::CAMERA };
+        let Some(up) = Vector3::from(f.up).try_normalize(1e-12) else { return World::CAMERA };
+        // The camera's right along the floor; a camera looking straight down
+        // has none, and keeps the camera's world.
+        let Some(x) = (Vector3::x() - up * up.x).try_normalize(1e-6) else {
+            return World::CAMERA;
+        };
+        let z = x.cross(&up);
+        World {
+            rotation: Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[
+                x.transpose(),
+                up.transpose(),
+                z.transpose(),
+            ])),
+            origin: -up * f.camera_height_m,
+        }
+    }
+
+    /// A camera-frame point in the world.
+    pub(crate) fn in_world(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * (v - self.origin)
+    }
+
+    /// A world point in the camera frame.
+    #[cfg(test)]
+    pub(crate) fn in_camera(&self, w: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation.inverse() * w + self.origin
+    }
 }
 
 /// The rotation whose columns are the frame `(left, up, left x up)` built
@@ -281,10 +331,14 @@ fn children(nodes: &[Node], i: usize) -> impl Iterator<Item = usize> + '_ {
 }
 
 /// Per node, the local rotation that poses `pose` (camera frame) on the rest
-/// skeleton of `nodes`; also the root position in the BVH world.
-pub(crate) fn pose_rotations(nodes: &[Node], pose: &Pose3) -> (Vector3<f64>, Vec<Rotation3<f64>>) {
+/// skeleton of `nodes` in `world`; also the root position there.
+pub(crate) fn pose_rotations(
+    nodes: &[Node],
+    pose: &Pose3,
+    world: &World,
+) -> (Vector3<f64>, Vec<Rotation3<f64>>) {
     use Joint::*;
-    let p = |j: Joint| to_bvh_world(&pose.get(j).coords);
+    let p = |j: Joint| world.in_world(&pose.get(j).coords);
     let mut global = vec![Rotation3::identity(); nodes.len()];
     let mut local = vec![Rotation3::identity(); nodes.len()];
     for (i, node) in nodes.iter().enumerate() {
@@ -309,11 +363,12 @@ pub(crate) fn pose_rotations(nodes: &[Node], pose: &Pose3) -> (Vector3<f64>, Vec
 }
 
 /// BVH: the hierarchy of [`hierarchy`] at the lifted bone lengths, in metres,
-/// in a Y-up world (the camera frame turned half a turn about its x axis), with
-/// `ZYX` Euler channels (`R = Rz Ry Rx`). A gap repeats the pose before it (or
-/// the first pose, for gaps at the start).
+/// in a Y-up [`World`] (the floor's, with `--camera-height`), with `ZYX` Euler
+/// channels (`R = Rz Ry Rx`). A gap repeats the pose before it (or the first
+/// pose, for gaps at the start).
 fn bvh(lifted: &Lifted) -> Result<String, Error> {
     let nodes = hierarchy(&lifted.bone_lengths_m);
+    let world = World::of(lifted.floor.as_ref());
     let poses: Vec<Option<Pose3>> = lifted.frames.iter().map(|f| f.pose()).collect();
     let first = poses
         .iter()
@@ -329,7 +384,7 @@ fn bvh(lifted: &Lifted) -> Result<String, Error> {
     for pose in &poses {
         let pose = pose.unwrap_or(last);
         last = pose;
-        let (root, rotations) = pose_rotations(&nodes, &pose);
+        let (root, rotations) = pose_rotations(&nodes, &pose, &world);
         let _ = write!(s, "{:.6} {:.6} {:.6}", root.x, root.y, root.z);
         for r in &rotations {
             let (x, y, z) = r.euler_angles();
@@ -370,12 +425,13 @@ fn write_node(s: &mut String, nodes: &[Node], i: usize, depth: usize) {
 }
 
 /// Forward kinematics of [`hierarchy`] from a root position and local
-/// rotations: the model joints' positions in the camera frame.
+/// rotations in `world`: the model joints' positions in the camera frame.
 #[cfg(test)]
 pub(crate) fn forward(
     nodes: &[Node],
     root: &Vector3<f64>,
     local: &[Rotation3<f64>],
+    world: &World,
 ) -> [Vector3<f64>; NUM_JOINTS] {
     let mut global = vec![Rotation3::identity(); nodes.len()];
     let mut position = vec![Vector3::zeros(); nodes.len()];
@@ -387,7 +443,7 @@ pub(crate) fn forward(
         };
         global[i] = g;
         position[i] = p;
-        out[n.joint.index()] = to_bvh_world(&p);
+        out[n.joint.index()] = world.in_camera(&p);
     }
     out
 }
@@ -415,11 +471,22 @@ mod tests {
         fn rotations_reproduce_any_pose_of_the_skeleton(
             lengths in proptest::collection::vec(0.05f64..0.6, 14),
             dirs in proptest::collection::vec(proptest::array::uniform3(-1.0f64..1.0), 14),
+            on_floor in proptest::bool::ANY,
+            pitch in -60.0f64..60.0,
+            height in 0.3f64..10.0,
         ) {
             let nodes = hierarchy(&lengths);
             let pose = random_pose(&lengths, &dirs);
-            let (root, local) = pose_rotations(&nodes, &pose);
-            let back = forward(&nodes, &root, &local);
+            // In the camera's world, and in a floor's of any mounting.
+            let floor = FloorInfo {
+                up: [0.0, -pitch.to_radians().cos(), -pitch.to_radians().sin()],
+                camera_height_m: height,
+                pitch_deg: pitch,
+                roll_deg: 0.0,
+            };
+            let world = if on_floor { World::of(Some(&floor)) } else { World::of(None) };
+            let (root, local) = pose_rotations(&nodes, &pose, &world);
+            let back = forward(&nodes, &root, &local, &world);
             for j in Joint::ALL {
                 let e = (back[j.index()] - pose.get(j).coords).norm();
                 prop_assert!(e < 1e-9, "{} off by {e}", j.name());
@@ -429,11 +496,46 @@ mod tests {
                 let (x, y, z) = r.euler_angles();
                 Rotation3::from_euler_angles(x, y, z)
             }).collect();
-            let back = forward(&nodes, &root, &local);
+            let back = forward(&nodes, &root, &local, &world);
             for j in Joint::ALL {
                 prop_assert!((back[j.index()] - pose.get(j).coords).norm() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn a_floors_world_has_the_floor_at_y_zero_under_the_camera() {
+        for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-20.0, -5.0), (45.0, 10.0)] {
+            let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
+            let floor = FloorInfo {
+                up: [up.x, up.y, up.z],
+                camera_height_m: 1.7,
+                pitch_deg: pitch,
+                roll_deg: roll,
+            };
+            let w = World::of(Some(&floor));
+            // The camera 1.7 m up; any floor point at Y = 0; the floor's up is +Y.
+            assert!((w.in_world(&Vector3::zeros()) - Vector3::new(0.0, 1.7, 0.0)).norm() < 1e-12);
+            let along =
+                (Vector3::new(0.3, 0.0, 1.0) - up * up.dot(&Vector3::new(0.3, 0.0, 1.0))) * 4.0;
+            assert!(w.in_world(&(along - up * 1.7)).y.abs() < 1e-12);
+            assert!(
+                (w.in_world(&up) - w.in_world(&Vector3::zeros()) - Vector3::y()).norm() < 1e-12
+            );
+            // The camera looks towards -Z and its right stays +X, level.
+            let ahead = w.in_world(&Vector3::z()) - w.in_world(&Vector3::zeros());
+            assert!(ahead.z < 0.0);
+            let right = w.in_world(&Vector3::x()) - w.in_world(&Vector3::zeros());
+            assert!(right.x > 0.0 && right.z.abs() < 1e-12);
+            let p = Vector3::new(0.4, -0.2, 5.0);
+            assert!((w.in_camera(&w.in_world(&p)) - p).norm() < 1e-12);
+        }
+        // A level camera's floor world is the camera's, raised by its height.
+        let level =
+            FloorInfo { up: [0.0, -1.0, 0.0], camera_height_m: 2.0, pitch_deg: 0.0, roll_deg: 0.0 };
+        let p = Vector3::new(0.4, -0.2, 5.0);
+        let lifted = World::of(None).in_world(&p) + Vector3::new(0.0, 2.0, 0.0);
+        assert!((World::of(Some(&level)).in_world(&p) - lifted).norm() < 1e-12);
     }
 
     #[test]

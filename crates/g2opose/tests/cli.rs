@@ -246,7 +246,8 @@ fn openpose_directory_lifts_to_json_csv_and_bvh() {
         bvh_out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let worst = bvh_round_trip(&std::fs::read(&bvh_out).unwrap(), &v);
+    let worst =
+        bvh_round_trip(&std::fs::read(&bvh_out).unwrap(), &v, &|w| Vector3::new(w.x, -w.y, -w.z));
     // Stated tolerance (docs/cli.md), 0.1 mm: the BVH skeleton has one length
     // per bone, the lifter outputs every bone at exactly that length
     // (`exact_bone_lengths`), and the rotations are exact (unit test); what is
@@ -256,7 +257,14 @@ fn openpose_directory_lifts_to_json_csv_and_bvh() {
 
 /// Forward kinematics of a parsed BVH, compared with a lifted JSON: the
 /// largest joint position error over the frames with a pose, metres.
-fn bvh_round_trip(bytes: &[u8], lifted: &Value) -> f64 {
+/// The largest distance between the joints of a BVH file, parsed by an
+/// independent reader and posed by its channels, and the lifted JSON's, each
+/// world point taken back to the camera frame by `to_camera`.
+fn bvh_round_trip(
+    bytes: &[u8],
+    lifted: &Value,
+    to_camera: &dyn Fn(Vector3<f64>) -> Vector3<f64>,
+) -> f64 {
     use bvh_anim::ChannelType as C;
     let bvh = bvh_anim::from_bytes(bytes).unwrap();
     let joints: Vec<_> = bvh.joints().map(|j| j.data().clone()).collect();
@@ -306,8 +314,7 @@ fn bvh_round_trip(bytes: &[u8], lifted: &Value) -> f64 {
             global.push(g);
             let name = j.name().to_string();
             if let Some(k) = names.iter().position(|n| *n == name) {
-                // BVH world (Y up) back to the camera frame.
-                let p = Vector3::new(g.1.x, -g.1.y, -g.1.z);
+                let p = to_camera(g.1);
                 let e = (p - Vector3::new(truth[3 * k], truth[3 * k + 1], truth[3 * k + 2])).norm();
                 worst = worst.max(e);
             }
@@ -1916,6 +1923,62 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     let k = lengths[0] / one(&plain)["bone_lengths_m"][0].as_f64().unwrap();
     let (a, b) = (joints_of(&plain, 100), person_joints(person, 100));
     assert!(a.iter().zip(&b).all(|(a, b)| (b - k * a).abs() < 1e-9));
+    // Its BVH stands on the floor: the world is the floor's (Y up, the origin
+    // on the floor under the camera), and it reads back to the JSON's joints.
+    let bvh = dir.join("mounted.bvh");
+    let o = run(&[
+        "lift",
+        "-q",
+        "-i",
+        input.to_str().unwrap(),
+        "-c",
+        camera_file.to_str().unwrap(),
+        "--camera-height",
+        &h,
+        "--camera-pitch",
+        "12",
+        "--camera-roll",
+        "2",
+        "-o",
+        bvh.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (x, z) = {
+        let x = (Vector3::x() - up.into_inner() * up.x).normalize();
+        (x, x.cross(&up))
+    };
+    let world_to_camera =
+        |w: Vector3<f64>| x * w.x + up.into_inner() * w.y + z * w.z - up.into_inner() * height;
+    let worst = bvh_round_trip(&std::fs::read(&bvh).unwrap(), &mounted, &world_to_camera);
+    assert!(worst < 1e-4, "BVH joints {worst} m from the JSON's");
+    // In that world the lower ankle rests on Y = the ankle's height in a
+    // quarter of the frames, and the person is upright: the camera's world
+    // tilts the mean torso by about the pitch more than the floor's does.
+    let to_world = |p: Vector3<f64>| {
+        let q = p + up.into_inner() * height;
+        Vector3::new(q.dot(&x), q.dot(&up), q.dot(&z))
+    };
+    let mut torso = Vector3::zeros();
+    let mut camera_torso = Vector3::zeros();
+    let mut ankles = Vec::new();
+    for f in 0..300 {
+        let j = person_joints(person, f);
+        let at = |k: usize| Vector3::new(j[3 * k], j[3 * k + 1], j[3 * k + 2]);
+        ankles.push(
+            to_world(at(Joint::LeftAnkle.index())).y.min(to_world(at(Joint::RightAnkle.index())).y),
+        );
+        let t = at(Joint::Neck.index()) - at(Joint::Waist.index());
+        torso +=
+            (to_world(at(Joint::Neck.index())) - to_world(at(Joint::Waist.index()))).normalize();
+        camera_torso += Vector3::new(t.x, -t.y, -t.z).normalize();
+    }
+    ankles.sort_by(f64::total_cmp);
+    let ankle = pipeline::scene::ANKLE_HEIGHT_SPINE * lengths[0];
+    assert!((ankles[75] - ankle).abs() < 1e-6, "{} against {ankle}", ankles[75]);
+    let tilt = |v: Vector3<f64>| v.normalize().y.acos().to_degrees();
+    // 9.5 and 21.3 degrees when written: the synthetic person leans.
+    let (floor_tilt, camera_tilt) = (tilt(torso), tilt(camera_torso));
+    assert!(floor_tilt < 12.0 && camera_tilt - floor_tilt > 9.0, "{floor_tilt} {camera_tilt}");
     // A clip that shows its ankles in only 5 frames keeps the supposed depth,
     // and says so.
     let no_feet = json!({
