@@ -2,7 +2,8 @@
 //! both directions (`pipeline::lift_clip`), on real Human3.6M input: S1
 //! Directions 1 through the first camera, the ground truth projected through the
 //! real, distorted camera (as `cargo xtask eval`'s `gt`) and the real Stacked
-//! Hourglass detections (as `sh`), 2000 frames each, one thread, the lifter and
+//! Hourglass detections (as `sh`), the first 2000 frames each (the clip has
+//! 1612, so all of them), one thread, the lifter and
 //! Step 1 built outside the timed loop; and the whole-clip smoothing and refit
 //! that follow a clip's lift.
 //!
