@@ -36,6 +36,13 @@ fn spawn<I: IntoIterator<Item = S>, S: AsRef<std::ffi::OsStr>>(args: I) -> std::
         .unwrap()
 }
 
+/// `g2opose lift -i input -c camera` and `extra`.
+fn lift_with(input: &Path, camera: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-c", camera.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -1432,16 +1439,25 @@ fn crowd_clip(dir: &Path, frames: usize) -> (PathBuf, PathBuf, Vec<Vec<Option<Po
     (input, camera_file, truth)
 }
 
+/// Which of [`crowd_clip`]'s people a lifted frame `t` is: the one whose
+/// Waist keypoint it carries.
+fn crowd_person(truth: &[Vec<Option<Pose2>>], frame: &Value, t: usize) -> Option<usize> {
+    let k = &frame["keypoints_px"][Joint::Waist.index()];
+    let (u, w) = (k[0].as_f64()?, k[1].as_f64()?);
+    (0..truth.len()).find(|&p| {
+        truth[p][t].as_ref().is_some_and(|q| {
+            let k = q.get(Joint::Waist).unwrap().pixel();
+            (k.x - u).abs() < 1e-3 && (k.y - w).abs() < 1e-3
+        })
+    })
+}
+
 #[test]
 fn a_crowd_clip_gives_everyone_as_one_long_track() {
     let dir = scratch("crowd");
     const FRAMES: usize = 90;
     let (input, camera, truth) = crowd_clip(&dir, FRAMES);
-    let crowd = |extra: &[&str]| {
-        let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-c", camera.to_str().unwrap()];
-        args.extend(extra);
-        run(&args)
-    };
+    let crowd = |extra: &[&str]| lift_with(&input, &camera, extra);
     let out = dir.join("crowd.json");
     let o = crowd(&["-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -1458,29 +1474,16 @@ fn a_crowd_clip_gives_everyone_as_one_long_track() {
         let frames = person["frames"].as_array().unwrap();
         assert_eq!(frames.len(), FRAMES);
         let first = frames.iter().position(|f| !f["gap"].as_bool().unwrap()).unwrap();
-        let waist = |f: &Value| {
-            let k = &f["keypoints_px"][Joint::Waist.index()];
-            (k[0].as_f64().unwrap(), k[1].as_f64().unwrap())
-        };
-        let (u, w) = waist(&frames[first]);
-        let whose = (0..9)
-            .find(|&p| {
-                truth[p][first].as_ref().is_some_and(|q| {
-                    let k = q.get(Joint::Waist).unwrap().pixel();
-                    (k.x - u).abs() < 1e-3 && (k.y - w).abs() < 1e-3
-                })
-            })
-            .unwrap();
+        let whose = crowd_person(&truth, &frames[first], first).unwrap();
         assert!(!claimed[whose], "person {whose} is lifted twice");
         claimed[whose] = true;
         for (t, f) in frames.iter().enumerate() {
             match &truth[whose][t] {
                 None => assert_eq!(f["gap"], true, "person {whose}, frame {t}"),
-                Some(q) => {
-                    let k = q.get(Joint::Waist).unwrap().pixel();
-                    let (u, w) = waist(f);
-                    assert!(
-                        (k.x - u).abs() < 1e-3 && (k.y - w).abs() < 1e-3,
+                Some(_) => {
+                    assert_eq!(
+                        crowd_person(&truth, f, t),
+                        Some(whose),
                         "person {whose}, frame {t}"
                     );
                     assert_eq!(f["gap"], false);
@@ -1926,22 +1929,12 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     // Its BVH stands on the floor: the world is the floor's (Y up, the origin
     // on the floor under the camera), and it reads back to the JSON's joints.
     let bvh = dir.join("mounted.bvh");
-    let o = run(&[
-        "lift",
-        "-q",
-        "-i",
-        input.to_str().unwrap(),
-        "-c",
-        camera_file.to_str().unwrap(),
-        "--camera-height",
-        &h,
-        "--camera-pitch",
-        "12",
-        "--camera-roll",
-        "2",
-        "-o",
-        bvh.to_str().unwrap(),
-    ]);
+    let mounting = ["--camera-height", &h, "--camera-pitch", "12", "--camera-roll", "2"];
+    let o = lift_with(
+        &input,
+        &camera_file,
+        &[&mounting[..], &["-q", "-o", bvh.to_str().unwrap()]].concat(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let (x, z) = {
         let x = (Vector3::x() - up.into_inner() * up.x).normalize();
@@ -2179,4 +2172,60 @@ fn real_h36m_detections_take_their_scale_from_the_camera_mounting() {
     // given, not estimated from the clip.
     let off = lifted_depth(pitch - 5.0);
     assert!(off > 1.2, "depth ratio {off} at pitch {}", pitch - 5.0);
+}
+
+/// Nine people at 6, 9 and 12 m, one floor, a level camera: `--camera-height`
+/// puts each of them at their own true depth, where the supposed depth puts
+/// everyone at about 5 m.
+#[test]
+fn a_crowd_on_one_floor_comes_out_at_its_true_depths() {
+    let dir = scratch("crowd-floor");
+    const FRAMES: usize = 90;
+    let (input, camera, truth) = crowd_clip(&dir, FRAMES);
+    // The camera's height above the synthetic floor, as the lifter defines it
+    // (the people are the same body, the Waist 0.3 m below the camera).
+    let up = pipeline::scene::mounting_up(0.0, 0.0);
+    let poses: Vec<skeleton::Pose3> = (0..FRAMES)
+        .map(|t| {
+            let pose = pipeline::synthetic::frame(t, 5.0);
+            let w = pose.get(Joint::Waist).coords;
+            skeleton::Pose3 {
+                positions_m: pose.positions_m.map(|q| q - w + Vector3::new(0.0, 0.3, 6.0)),
+            }
+        })
+        .collect();
+    let height = pipeline::scene::floor_under(
+        poses.iter().map(|p| (p, [true, true])),
+        up,
+        pipeline::synthetic::LENGTHS_M[0],
+    )
+    .unwrap()
+    .camera_height();
+    let out = dir.join("crowd.json");
+    let h = format!("{height}");
+    let o = lift_with(
+        &input,
+        &camera,
+        &["-q", "--camera-height", &h, "--camera-pitch", "0", "-o", out.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = read_json(&out);
+    let people = v["people"].as_array().unwrap();
+    assert_eq!(people.len(), 9);
+    for person in people {
+        assert_eq!(person["scale"]["kind"], "camera_height");
+        let frames = person["frames"].as_array().unwrap();
+        let first = frames.iter().position(|f| !f["gap"].as_bool().unwrap()).unwrap();
+        let whose =
+            crowd_person(&truth, &frames[first], first).expect("every lifted person is a true one");
+        let true_depth = 6.0 + 3.0 * (whose / 3) as f64 + if whose % 3 == 2 { 0.5 } else { 0.0 };
+        let mut z: Vec<f64> = frames.iter().filter_map(|f| f["joints_m"][0][2].as_f64()).collect();
+        z.sort_by(f64::total_cmp);
+        let lifted = z[z.len() / 2];
+        // 0.2-4.8 % near when written.
+        assert!(
+            (lifted / true_depth - 1.0).abs() < 0.06,
+            "person {whose}: Waist at {lifted:.2} m, truly {true_depth} m"
+        );
+    }
 }
