@@ -101,6 +101,7 @@ pub(crate) fn run(picture: &Path) -> Result<(), Error> {
     let scene = render::frame_scene(
         &camera,
         &[(middle.pose2(), middle.pose())],
+        None,
         &format!("g2opose demo, frame {}", middle.index),
     );
     output::write_atomic(picture, &render::encode(&scene, picture)?)?;

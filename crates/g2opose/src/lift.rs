@@ -69,6 +69,20 @@ pub(crate) struct FloorInfo {
     pub(crate) roll_deg: f64,
 }
 
+impl FloorInfo {
+    /// The floor under a camera `mounting` (its normal from the pitch and
+    /// roll, `pipeline::scene::mounting_up`).
+    pub(crate) fn of(mounting: Mounting) -> FloorInfo {
+        let up = pipeline::scene::mounting_up(mounting.pitch_deg, mounting.roll_deg);
+        FloorInfo {
+            up: [up.x, up.y, up.z],
+            camera_height_m: mounting.height_m,
+            pitch_deg: mounting.pitch_deg,
+            roll_deg: mounting.roll_deg,
+        }
+    }
+}
+
 /// Where the camera is mounted above the floor (`--camera-height`,
 /// `--camera-pitch`, `--camera-roll`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -555,11 +569,5 @@ pub(crate) fn scale_from_floor(
             mounting.pitch_deg
         ));
     }
-    let info = FloorInfo {
-        up: [up.x, up.y, up.z],
-        camera_height_m: mounting.height_m,
-        pitch_deg: mounting.pitch_deg,
-        roll_deg: mounting.roll_deg,
-    };
-    Ok((mounting.height_m / height, info))
+    Ok((mounting.height_m / height, FloorInfo::of(mounting)))
 }

@@ -518,7 +518,8 @@ fn run_render(a: &RenderArgs) -> Result<(), Error> {
             .map(|p| (p.frames[i].pose2(), p.frames[i].pose()))
             .filter(|(k, p)| k.detected() > 0 || p.is_some())
             .collect();
-        let scene = render::frame_scene(&camera, &everyone, &title);
+        let floor = clip.people.iter().find_map(|p| p.floor.as_ref());
+        let scene = render::frame_scene(&camera, &everyone, floor, &title);
         let path =
             if a.every.is_some() { numbered(&a.output, first.index) } else { a.output.clone() };
         output::write_atomic(&path, &render::encode(&scene, &path)?)?;

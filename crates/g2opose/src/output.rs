@@ -451,6 +451,7 @@ pub(crate) fn forward(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lift::Mounting;
     use proptest::prelude::*;
 
     /// A pose with the given bone lengths and random bone directions.
@@ -507,12 +508,7 @@ mod tests {
     fn a_floors_world_has_the_floor_at_y_zero_under_the_camera() {
         for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-20.0, -5.0), (45.0, 10.0)] {
             let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
-            let floor = FloorInfo {
-                up: [up.x, up.y, up.z],
-                camera_height_m: 1.7,
-                pitch_deg: pitch,
-                roll_deg: roll,
-            };
+            let floor = FloorInfo::of(Mounting { height_m: 1.7, pitch_deg: pitch, roll_deg: roll });
             let w = World::of(Some(&floor));
             // The camera 1.7 m up; any floor point at Y = 0; the floor's up is +Y.
             assert!((w.in_world(&Vector3::zeros()) - Vector3::new(0.0, 1.7, 0.0)).norm() < 1e-12);

@@ -11,6 +11,8 @@ use nalgebra::{Point2, Point3, Vector3};
 use skeleton::{Bone, Joint, Pose2, Pose3};
 
 use crate::error::Error;
+use crate::lift::FloorInfo;
+use crate::output::World;
 
 /// An RGB colour.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,6 +23,7 @@ const RIGHT: Rgb = Rgb(214, 39, 40);
 const CENTRE: Rgb = Rgb(60, 60, 60);
 const INPUT: Rgb = Rgb(170, 170, 170);
 const FRAME: Rgb = Rgb(200, 200, 200);
+const FLOOR: Rgb = Rgb(120, 150, 90);
 
 /// Something to draw, in picture pixels.
 #[derive(Clone, Debug, PartialEq)]
@@ -239,10 +242,12 @@ fn bounds(points: impl Iterator<Item = Point2<f64>>) -> Option<(Point2<f64>, Poi
 }
 
 /// The three panels of one frame, with everyone in it: each person's input
-/// keypoints and, where lifted, 3D pose.
+/// keypoints and, where lifted, 3D pose; `floor`, the first person's floor
+/// (`--camera-height`: `up . X = -camera_height_m`), drawn in the side view.
 pub(crate) fn frame_scene(
     camera: &Camera,
     people: &[(Pose2, Option<Pose3>)],
+    floor: Option<&FloorInfo>,
     title: &str,
 ) -> Scene {
     const SIZE: f64 = 400.0;
@@ -290,16 +295,47 @@ pub(crate) fn frame_scene(
         Some(first) => {
             // Seen from the camera's left, a quarter turn about the vertical
             // through the first person's Waist: horizontal is depth (away from
-            // the camera to the right), vertical is the camera's y.
+            // the camera to the right), vertical is the camera's y, or with a
+            // floor the height above it, so that the person stands upright on
+            // a level floor line.
+            let world = World::of(floor);
             let w = first.get(Joint::Waist);
             let sides: Vec<Joints2> = poses
                 .iter()
-                .map(|pose| std::array::from_fn(|j| Some(side_view(&pose.positions_m[j], &w))))
+                .map(|pose| {
+                    std::array::from_fn(|j| Some(side_view(&pose.positions_m[j], &w, &world)))
+                })
                 .collect();
-            let (min, max) = bounds(sides.iter().flatten().flatten().copied())
+            let (mut min, mut max) = bounds(sides.iter().flatten().flatten().copied())
                 .unwrap_or((Point2::origin(), Point2::new(1.0, 1.0)));
+            // The floor in the view: world height 0, across the people's depth
+            // and a third more either way.
+            let line = floor.map(|_| {
+                let y = world.in_world(&w.coords).y;
+                let pad = 0.3 * (max.x - min.x).max(0.5);
+                (Point2::new(min.x - pad, y), Point2::new(max.x + pad, y))
+            });
+            if let Some((a, b)) = line {
+                (min, max) = (min.inf(&a).inf(&b), max.sup(&a).sup(&b));
+            }
             let p3 = Panel::fit(p3_origin, SIZE, min, max);
-            p3.frame(&mut scene, "3D seen from the side (depth to the right)");
+            p3.frame(
+                &mut scene,
+                if floor.is_some() {
+                    "3D seen from the side, on its floor (depth to the right)"
+                } else {
+                    "3D seen from the side (depth to the right)"
+                },
+            );
+            if let Some((a, b)) = line {
+                let (a, b) = (p3.map(&a), p3.map(&b));
+                scene.items.push(Item::Line { a, b, colour: FLOOR, width: 1.5 });
+                scene.items.push(Item::Text {
+                    at: a + Vector3::new(4.0, -6.0, 0.0).xy(),
+                    text: "floor".into(),
+                    size: 12.0,
+                });
+            }
             for side in &sides {
                 p3.skeleton(&mut scene, side, None, 3.0);
             }
@@ -312,8 +348,12 @@ pub(crate) fn frame_scene(
     scene
 }
 
-fn side_view(p: &Point3<f64>, waist: &Point3<f64>) -> Point2<f64> {
-    Point2::new(p.z - waist.z, p.y - waist.y)
+/// `p` seen from the side about `waist`: depth away from the camera to the
+/// right, and down the picture, the camera's `y` in the camera's [`World`]
+/// or, in a floor's, the height above the floor.
+fn side_view(p: &Point3<f64>, waist: &Point3<f64>, world: &World) -> Point2<f64> {
+    let (a, b) = (world.in_world(&p.coords), world.in_world(&waist.coords));
+    Point2::new(b.z - a.z, b.y - a.y)
 }
 
 /// A picture type.
@@ -346,6 +386,38 @@ pub(crate) fn encode(scene: &Scene, path: &Path) -> Result<Vec<u8>, Error> {
         Picture::Svg => Ok(scene.to_svg().into_bytes()),
         Picture::Png => {
             scene.to_png().map_err(|e| Error::Usage(format!("{}: {e}", path.display())))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lift::Mounting;
+
+    #[test]
+    fn the_side_view_stands_a_floor_level_and_keeps_the_cameras_view_without_one() {
+        let waist = Point3::new(0.3, 0.2, 5.0);
+        let p = Point3::new(-0.1, 0.9, 5.4);
+        // Without a floor: depth and the camera's y, about the Waist.
+        let v = side_view(&p, &waist, &World::of(None));
+        assert!((v - Point2::new(0.4, 0.7)).norm() < 1e-12);
+        for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-15.0, -4.0)] {
+            let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
+            let floor = FloorInfo::of(Mounting { height_m: 1.6, pitch_deg: pitch, roll_deg: roll });
+            let world = World::of(Some(&floor));
+            // Every floor point, near or far, lies on one level line in the
+            // view, the Waist's height above the floor down the picture.
+            let height = up.dot(&waist.coords) + 1.6;
+            for (dx, dz) in [(0.0, 0.0), (0.5, 2.0), (-1.0, -1.5)] {
+                let along = Vector3::new(dx, 0.0, dz) - up * up.dot(&Vector3::new(dx, 0.0, dz));
+                let on_floor = Point3::from(waist.coords - up * height + along);
+                assert!((up.dot(&on_floor.coords) + 1.6).abs() < 1e-12);
+                assert!((side_view(&on_floor, &waist, &world).y - height).abs() < 1e-12);
+            }
+            // A point straight above the Waist is straight above it in the view.
+            let above = Point3::from(waist.coords + up * 0.5);
+            assert!((side_view(&above, &waist, &world) - Point2::new(0.0, -0.5)).norm() < 1e-12);
         }
     }
 }

@@ -1972,6 +1972,28 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     // 9.5 and 21.3 degrees when written: the synthetic person leans.
     let (floor_tilt, camera_tilt) = (tilt(torso), tilt(camera_torso));
     assert!(floor_tilt < 12.0 && camera_tilt - floor_tilt > 9.0, "{floor_tilt} {camera_tilt}");
+    // Its picture draws the floor in the side view.
+    let json_out = dir.join("mounted.json");
+    let o = lift_with(
+        &input,
+        &camera_file,
+        &[&mounting[..], &["-q", "-o", json_out.to_str().unwrap()]].concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = dir.join("mounted.svg");
+    let o = run(&[
+        "render",
+        "-i",
+        json_out.to_str().unwrap(),
+        "--frame",
+        "100",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(text.matches("<line").count(), 14 * 4 + 1, "four skeletons and the floor");
+    assert!(text.contains("rgb(120,150,90)") && text.contains(">floor<"), "{text}");
     // A clip that shows its ankles in only 5 frames keeps the supposed depth,
     // and says so.
     let no_feet = json!({
