@@ -494,6 +494,20 @@ pub(crate) struct Scores {
     pub(crate) own_depth: (f64, usize),
 }
 
+/// The `qs` quantiles of `values` at the nearest rank, `round((n - 1) q)`;
+/// 0 for no values.
+fn nearest_rank(mut values: Vec<f64>, qs: &[f64]) -> Vec<f64> {
+    values.sort_by(f64::total_cmp);
+    qs.iter()
+        .map(|q| {
+            values
+                .get(((values.len().max(1) - 1) as f64 * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        })
+        .collect()
+}
+
 impl Scores {
     /// For each column of [`Scores::floor_scale`], its 10th, 50th and 90th
     /// percentiles over the views and the median of its absolute value; the
@@ -505,12 +519,10 @@ impl Scores {
         }
         Some(std::array::from_fn(|i| {
             let unit = if i < 3 { 100.0 } else { 1.0 };
-            let mut v: Vec<f64> = self.floor_scale.iter().map(|e| unit * e[i]).collect();
-            v.sort_by(f64::total_cmp);
-            let at = |v: &[f64], q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-            let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
-            a.sort_by(f64::total_cmp);
-            [at(&v, 0.1), at(&v, 0.5), at(&v, 0.9), at(&a, 0.5)]
+            let v: Vec<f64> = self.floor_scale.iter().map(|e| unit * e[i]).collect();
+            let abs = nearest_rank(v.iter().map(|x| x.abs()).collect(), &[0.5]);
+            let q = nearest_rank(v, &[0.1, 0.5, 0.9]);
+            [q[0], q[1], q[2], abs[0]]
         }))
     }
 
@@ -579,14 +591,7 @@ impl Scores {
 
     /// Quantiles of the per-frame RMS reprojection error, pixels.
     pub(crate) fn reprojection_quantiles(&self, qs: &[f64]) -> Vec<f64> {
-        let mut v = self.reprojection_px.clone();
-        v.sort_by(f32::total_cmp);
-        qs.iter()
-            .map(|q| {
-                v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
-                    .map_or(0.0, |x| f64::from(*x))
-            })
-            .collect()
+        nearest_rank(self.reprojection_px.iter().map(|x| f64::from(*x)).collect(), qs)
     }
 
     /// Per bone (by child joint), the share of frames whose depth side is wrong.
@@ -904,7 +909,7 @@ fn floor_scale(
     lengths: &[f64; 14],
     params: &Params,
 ) -> Option<[f64; 4]> {
-    use pipeline::scene::{Floor, floor_under, mounting_up, torso_up};
+    use pipeline::scene::{Floor, floor_under_clip, mounting_up, torso_up};
     let inputs = view.inputs(params);
     let mut ratios: Vec<f64> = out
         .iter()
@@ -914,15 +919,10 @@ fn floor_scale(
         .collect();
     ratios.sort_by(f64::total_cmp);
     let k_true = *ratios.get(ratios.len() / 2)?;
-    let poses = || {
-        out.iter().zip(inputs).filter_map(|(f, p2)| {
-            let shown = [p2.get(Joint::LeftAnkle).is_some(), p2.get(Joint::RightAnkle).is_some()];
-            f.pose.as_ref().map(|p| (p, shown))
-        })
-    };
     let height_m = -view.floor_m;
     let error = |up: nalgebra::Unit<nalgebra::Vector3<f64>>| {
-        floor_under(poses(), up, lengths[0]).map(|f| height_m / f.camera_height() / k_true - 1.0)
+        floor_under_clip(out, inputs, up, lengths[0])
+            .map(|f| height_m / f.camera_height() / k_true - 1.0)
     };
     let truth = Floor { up: nalgebra::Unit::new_normalize(view.up), offset: view.floor_m };
     let estimated = torso_up(out.iter().filter_map(|f| f.pose.as_ref()))?;

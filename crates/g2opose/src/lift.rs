@@ -480,27 +480,17 @@ pub(crate) fn lift(
     }
 
     // Scale about the camera centre: the projection is unchanged.
-    let supposed = Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m };
-    let mut floor = None;
-    let (scale, k) = match (options.height_m, options.mounting) {
-        (Some(h), _) => {
-            let target = lengths_for_height(&proportions, h);
-            (Scale { kind: "height".into(), value: h }, target[0] / lengths[0])
-        }
-        (None, Some(m)) => {
-            match scale_from_floor(&out, &frames, &lengths, m, input.stills) {
-                Ok((k, info)) => {
-                    floor = Some(info);
-                    (Scale { kind: "camera_height".into(), value: m.height_m }, k)
-                }
-                Err(why) => {
-                    notes.push(format!("warning: --camera-height not applied: {why}; the scale is the supposed depth's"));
-                    (supposed, 1.0)
-                }
-            }
-        }
-        (None, None) => (supposed, 1.0),
-    };
+    let (scale, k, floor) = choose_scale(
+        &out,
+        &frames,
+        &proportions,
+        &lengths,
+        params,
+        (options.height_m, options.mounting),
+        input.stills,
+        "",
+        &mut |n| notes.push(n),
+    );
     // A still with a height is scaled to it from its own spine.
     let k_of = |index: usize| match (spines.get(index), options.height_m) {
         (Some(own), Some(_)) => k * spine / own,
@@ -540,27 +530,61 @@ pub(crate) fn lift(
     })
 }
 
+/// How a lifted clip (`out`, lifted from `frames` with `lengths`) is scaled,
+/// by what factor, and the floor that set it: `--height` (`height_m`), else
+/// the camera's `mounting` through the floor under the clip (a warning
+/// through `note` where it cannot be placed, `within` naming the frames
+/// looked at), else the supposed depth.
+#[expect(clippy::too_many_arguments, reason = "the two callers' own state, passed as it is")]
+pub(crate) fn choose_scale(
+    out: &[pipeline::Frame],
+    frames: &[Pose2],
+    proportions: &[f64; NUM_BONES],
+    lengths: &[f64; NUM_BONES],
+    params: &Params,
+    (height_m, mounting): (Option<f64>, Option<Mounting>),
+    stills: bool,
+    within: &str,
+    note: &mut dyn FnMut(String),
+) -> (Scale, f64, Option<FloorInfo>) {
+    let supposed = Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m };
+    match (height_m, mounting) {
+        (Some(h), _) => {
+            let target = lengths_for_height(proportions, h);
+            (Scale { kind: "height".into(), value: h }, target[0] / lengths[0], None)
+        }
+        (None, Some(m)) => match scale_from_floor(out, frames, lengths, m, stills) {
+            Ok((k, info)) => {
+                (Scale { kind: "camera_height".into(), value: m.height_m }, k, Some(info))
+            }
+            Err(why) => {
+                note(format!(
+                    "warning: --camera-height not applied: {why}{within}; the scale is the supposed depth's"
+                ));
+                (supposed, 1.0, None)
+            }
+        },
+        (None, None) => (supposed, 1.0, None),
+    }
+}
+
 /// The factor that puts a lifted clip's camera `mounting.height_m` above the
 /// floor under its ankles (`pipeline::scene::floor_under`, with the normal
 /// the mounting's pitch and roll give), and that floor; why not, where the
 /// clip cannot give one.
-pub(crate) fn scale_from_floor(
+fn scale_from_floor(
     out: &[pipeline::Frame],
     frames: &[Pose2],
     lengths: &[f64; NUM_BONES],
     mounting: Mounting,
     stills: bool,
 ) -> Result<(f64, FloorInfo), String> {
-    use pipeline::scene::{MIN_FLOOR_FRAMES, floor_under, mounting_up};
+    use pipeline::scene::{MIN_FLOOR_FRAMES, floor_under_clip, mounting_up};
     if stills {
         return Err("stills are scaled one by one, and one floor needs a clip".into());
     }
     let up = mounting_up(mounting.pitch_deg, mounting.roll_deg);
-    let poses = out.iter().zip(frames).filter_map(|(f, p2)| {
-        let shown = [Joint::LeftAnkle, Joint::RightAnkle].map(|j| p2.get(j).is_some());
-        f.pose.as_ref().filter(|_| shown.contains(&true)).map(|p| (p, shown))
-    });
-    let floor = floor_under(poses, up, lengths[0])
+    let floor = floor_under_clip(out, frames, up, lengths[0])
         .ok_or_else(|| format!("fewer than {MIN_FLOOR_FRAMES} frames show an ankle"))?;
     let height = floor.camera_height();
     if !(height.is_finite() && height > 1e-3) {

@@ -479,12 +479,7 @@ mod tests {
             let nodes = hierarchy(&lengths);
             let pose = random_pose(&lengths, &dirs);
             // In the camera's world, and in a floor's of any mounting.
-            let floor = FloorInfo {
-                up: [0.0, -pitch.to_radians().cos(), -pitch.to_radians().sin()],
-                camera_height_m: height,
-                pitch_deg: pitch,
-                roll_deg: 0.0,
-            };
+            let floor = FloorInfo::of(Mounting { height_m: height, pitch_deg: pitch, roll_deg: 0.0 });
             let world = if on_floor { World::of(Some(&floor)) } else { World::of(None) };
             let (root, local) = pose_rotations(&nodes, &pose, &world);
             let back = forward(&nodes, &root, &local, &world);

@@ -299,7 +299,7 @@ pub(crate) fn frame_scene(
             // floor the height above it, so that the person stands upright on
             // a level floor line.
             let world = World::of(floor);
-            let w = first.get(Joint::Waist);
+            let w = world.in_world(&first.get(Joint::Waist).coords);
             let sides: Vec<Joints2> = poses
                 .iter()
                 .map(|pose| {
@@ -311,9 +311,8 @@ pub(crate) fn frame_scene(
             // The floor in the view: world height 0, across the people's depth
             // and a third more either way.
             let line = floor.map(|_| {
-                let y = world.in_world(&w.coords).y;
                 let pad = 0.3 * (max.x - min.x).max(0.5);
-                (Point2::new(min.x - pad, y), Point2::new(max.x + pad, y))
+                (Point2::new(min.x - pad, w.y), Point2::new(max.x + pad, w.y))
             });
             if let Some((a, b)) = line {
                 (min, max) = (min.inf(&a).inf(&b), max.sup(&a).sup(&b));
@@ -348,12 +347,12 @@ pub(crate) fn frame_scene(
     scene
 }
 
-/// `p` seen from the side about `waist`: depth away from the camera to the
-/// right, and down the picture, the camera's `y` in the camera's [`World`]
-/// or, in a floor's, the height above the floor.
-fn side_view(p: &Point3<f64>, waist: &Point3<f64>, world: &World) -> Point2<f64> {
-    let (a, b) = (world.in_world(&p.coords), world.in_world(&waist.coords));
-    Point2::new(b.z - a.z, b.y - a.y)
+/// `p` (camera frame) seen from the side about `waist` (in `world`): depth
+/// away from the camera to the right, and down the picture, the camera's `y`
+/// in the camera's [`World`] or, in a floor's, the height above the floor.
+fn side_view(p: &Point3<f64>, waist: &Vector3<f64>, world: &World) -> Point2<f64> {
+    let a = world.in_world(&p.coords);
+    Point2::new(waist.z - a.z, waist.y - a.y)
 }
 
 /// A picture type.
@@ -400,12 +399,14 @@ mod tests {
         let waist = Point3::new(0.3, 0.2, 5.0);
         let p = Point3::new(-0.1, 0.9, 5.4);
         // Without a floor: depth and the camera's y, about the Waist.
-        let v = side_view(&p, &waist, &World::of(None));
+        let camera = World::of(None);
+        let v = side_view(&p, &camera.in_world(&waist.coords), &camera);
         assert!((v - Point2::new(0.4, 0.7)).norm() < 1e-12);
         for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-15.0, -4.0)] {
             let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
             let floor = FloorInfo::of(Mounting { height_m: 1.6, pitch_deg: pitch, roll_deg: roll });
             let world = World::of(Some(&floor));
+            let w = world.in_world(&waist.coords);
             // Every floor point, near or far, lies on one level line in the
             // view, the Waist's height above the floor down the picture.
             let height = up.dot(&waist.coords) + 1.6;
@@ -413,11 +414,11 @@ mod tests {
                 let along = Vector3::new(dx, 0.0, dz) - up * up.dot(&Vector3::new(dx, 0.0, dz));
                 let on_floor = Point3::from(waist.coords - up * height + along);
                 assert!((up.dot(&on_floor.coords) + 1.6).abs() < 1e-12);
-                assert!((side_view(&on_floor, &waist, &world).y - height).abs() < 1e-12);
+                assert!((side_view(&on_floor, &w, &world).y - height).abs() < 1e-12);
             }
             // A point straight above the Waist is straight above it in the view.
             let above = Point3::from(waist.coords + up * 0.5);
-            assert!((side_view(&above, &waist, &world) - Point2::new(0.0, -0.5)).norm() < 1e-12);
+            assert!((side_view(&above, &w, &world) - Point2::new(0.0, -0.5)).norm() < 1e-12);
         }
     }
 }

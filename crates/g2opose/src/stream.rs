@@ -12,7 +12,7 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 
 use camera::Camera;
-use pipeline::{Lifter, Params, bone_lengths, lengths_for_height};
+use pipeline::{Lifter, Params, bone_lengths};
 use serde_json::json;
 use skeleton::{HeadPoint, Joint, Layout, Pose2};
 
@@ -140,32 +140,18 @@ pub(crate) fn run(
                     l.lift(f).map_err(|e| Error::input(path, format!("frame {i}: {e}")))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
-            let supposed = json!({"kind": "supposed_depth", "value": o.params.supposed_depth_m});
-            let mut floor = None;
-            let (scale, k) = match (o.height_m, o.mounting) {
-                (Some(h), _) => (
-                    json!({"kind": "height", "value": h}),
-                    lengths_for_height(&proportions, h)[0] / lengths[0],
-                ),
-                (None, Some(m)) => {
-                    let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
-                    match lift::scale_from_floor(&lifted, &frames, &lengths, m, false) {
-                        Ok((k, info)) => {
-                            floor = Some(info);
-                            (json!({"kind": "camera_height", "value": m.height_m}), k)
-                        }
-                        Err(why) => {
-                            note(format!(
-                                "warning: --camera-height not applied: {why} in the {} warm-up frame(s); the scale is the supposed depth's",
-                                held.len()
-                            ));
-                            (supposed, 1.0)
-                        }
-                    }
-                }
-                (None, None) => (supposed, 1.0),
-            };
-            let header = json!({
+            let (scale, k, floor) = lift::choose_scale(
+                &lifted,
+                &frames,
+                &proportions,
+                &lengths,
+                &o.params,
+                (o.height_m, o.mounting),
+                false,
+                &format!(" in the {} warm-up frame(s)", held.len()),
+                &mut *note,
+            );
+            let mut header = json!({
                 "format": STREAM_FORMAT,
                 "units": "m",
                 "coordinate_frame": "camera: x right, y down, z forward (depth), origin at the camera centre",
@@ -177,7 +163,6 @@ pub(crate) fn run(
                 "bone_lengths_m": lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
                 "warmup_frames": held.len(),
             });
-            let mut header = header;
             if let Some(f) = &floor {
                 header["floor"] = json!(f);
             }

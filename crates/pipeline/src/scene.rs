@@ -125,6 +125,21 @@ pub fn floor_under<'a>(
     Some(Floor { up, offset: contact - ANKLE_HEIGHT_SPINE * spine_m })
 }
 
+/// [`floor_under`] a lifted clip: each of `frames` with the keypoints it was
+/// lifted from, an ankle shown where its keypoint is detected.
+pub fn floor_under_clip(
+    frames: &[crate::Frame],
+    keypoints: &[skeleton::Pose2],
+    up: Unit<Vector3<f64>>,
+    spine_m: f64,
+) -> Option<Floor> {
+    let poses = frames.iter().zip(keypoints).filter_map(|(f, k)| {
+        let shown = [Joint::LeftAnkle, Joint::RightAnkle].map(|j| k.get(j).is_some());
+        f.pose.as_ref().map(|p| (p, shown))
+    });
+    floor_under(poses, up, spine_m)
+}
+
 /// Weights of [`choose_legs`], metres of floor distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegChoice {
