@@ -88,7 +88,10 @@ pub(crate) fn cargo() -> Command {
 
 fn run(step: &str, cmd: &mut Command) -> Result<(), String> {
     eprintln!("xtask ci: {step}");
+    let start = std::time::Instant::now();
     let status = cmd.status().map_err(|e| format!("{step}: cannot start: {e}"))?;
+    // The step's wall time, so that CI's budget (20 minutes) can be watched.
+    eprintln!("xtask ci: {step} took {:.0} s", start.elapsed().as_secs_f64());
     if status.success() { Ok(()) } else { Err(format!("{step} failed ({status})")) }
 }
 

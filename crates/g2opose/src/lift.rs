@@ -48,47 +48,66 @@ pub(crate) struct Lifted {
     pub(crate) fps: Option<f64>,
     /// Lifting speed on this run, frames per second (one thread, no I/O).
     pub(crate) lifting_fps: f64,
-    /// The floor under the person, with `--camera-height` (absent otherwise).
+    /// The floor under the person, with `--camera-pitch` (absent otherwise, or
+    /// where the clip cannot place it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) floor: Option<FloorInfo>,
     /// The frames.
     pub(crate) frames: Vec<LiftedFrame>,
 }
 
-/// The floor that set the scale (`--camera-height`), in the camera frame of
+/// The floor under the person (`--camera-pitch`), in the camera frame of
 /// `joints_m`: the points `X` with `up . X = -camera_height_m`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct FloorInfo {
     /// The floor's unit normal, pointing up, from the given pitch and roll.
     pub(crate) up: [f64; 3],
-    /// The camera centre's height above the floor, metres: the one given.
+    /// The camera centre's height above the floor, metres, at the output's
+    /// scale: the one given (`--camera-height`, which then set the scale), or
+    /// the one the lifted ankles imply.
     pub(crate) camera_height_m: f64,
+    /// Where `camera_height_m` came from.
+    #[serde(default)]
+    pub(crate) camera_height_source: HeightSource,
     /// Degrees the optical axis points below level, as given.
     pub(crate) pitch_deg: f64,
     /// Degrees from the image's up to the floor's up, towards the image's right.
     pub(crate) roll_deg: f64,
 }
 
+/// Where a floor's camera height came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub(crate) enum HeightSource {
+    /// `--camera-height`: the floor set the scale.
+    #[default]
+    Given,
+    /// The floor under the lifted ankles, at a scale set otherwise (`--height`
+    /// or the supposed depth).
+    Implied,
+}
+
 impl FloorInfo {
-    /// The floor under a camera `mounting` (its normal from the pitch and
-    /// roll, `pipeline::scene::mounting_up`).
-    pub(crate) fn of(mounting: Mounting) -> FloorInfo {
+    /// The floor `camera_height_m` under a camera pitched and rolled as
+    /// `mounting` says (its normal from `pipeline::scene::mounting_up`).
+    pub(crate) fn new(mounting: Mounting, camera_height_m: f64, source: HeightSource) -> FloorInfo {
         let up = pipeline::scene::mounting_up(mounting.pitch_deg, mounting.roll_deg);
         FloorInfo {
             up: [up.x, up.y, up.z],
-            camera_height_m: mounting.height_m,
+            camera_height_m,
+            camera_height_source: source,
             pitch_deg: mounting.pitch_deg,
             roll_deg: mounting.roll_deg,
         }
     }
 }
 
-/// Where the camera is mounted above the floor (`--camera-height`,
-/// `--camera-pitch`, `--camera-roll`).
+/// How the camera is mounted above the floor (`--camera-pitch`,
+/// `--camera-roll`, and `--camera-height` when it is known).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Mounting {
-    /// Metres above the floor.
-    pub(crate) height_m: f64,
+    /// Metres above the floor, if given: it then sets the scale.
+    pub(crate) height_m: Option<f64>,
     /// Degrees below level.
     pub(crate) pitch_deg: f64,
     /// Degrees, positive when the floor's up leans towards the image's right.
@@ -531,10 +550,12 @@ pub(crate) fn lift(
 }
 
 /// How a lifted clip (`out`, lifted from `frames` with `lengths`) is scaled,
-/// by what factor, and the floor that set it: `--height` (`height_m`), else
-/// the camera's `mounting` through the floor under the clip (a warning
-/// through `note` where it cannot be placed, `within` naming the frames
-/// looked at), else the supposed depth.
+/// by what factor, and the floor under it: the scale from `--height`
+/// (`height_m`), else from the camera's `mounting` height through the floor
+/// under the clip, else the supposed depth. A mounting without a height (or
+/// beside `--height`) places the floor at the scale chosen and reports the
+/// camera height it implies. Where the floor cannot be placed, a warning goes
+/// through `note`, `within` naming the frames looked at.
 #[expect(clippy::too_many_arguments, reason = "the two callers' own state, passed as it is")]
 pub(crate) fn choose_scale(
     out: &[pipeline::Frame],
@@ -547,38 +568,44 @@ pub(crate) fn choose_scale(
     within: &str,
     note: &mut dyn FnMut(String),
 ) -> (Scale, f64, Option<FloorInfo>) {
-    let supposed = Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m };
-    match (height_m, mounting) {
-        (Some(h), _) => {
+    let (scale, k) = match height_m {
+        Some(h) => {
             let target = lengths_for_height(proportions, h);
-            (Scale { kind: "height".into(), value: h }, target[0] / lengths[0], None)
+            (Scale { kind: "height".into(), value: h }, target[0] / lengths[0])
         }
-        (None, Some(m)) => match scale_from_floor(out, frames, lengths, m, stills) {
-            Ok((k, info)) => {
-                (Scale { kind: "camera_height".into(), value: m.height_m }, k, Some(info))
-            }
-            Err(why) => {
-                note(format!(
-                    "warning: --camera-height not applied: {why}{within}; the scale is the supposed depth's"
-                ));
-                (supposed, 1.0, None)
-            }
-        },
-        (None, None) => (supposed, 1.0, None),
+        None => (Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m }, 1.0),
+    };
+    let Some(m) = mounting else { return (scale, k, None) };
+    match (lifted_camera_height(out, frames, lengths, m, stills), m.height_m) {
+        (Ok(lifted), Some(given)) if height_m.is_none() => (
+            Scale { kind: "camera_height".into(), value: given },
+            given / lifted,
+            Some(FloorInfo::new(m, given, HeightSource::Given)),
+        ),
+        (Ok(lifted), _) => (scale, k, Some(FloorInfo::new(m, lifted * k, HeightSource::Implied))),
+        (Err(why), Some(_)) => {
+            note(format!(
+                "warning: --camera-height not applied: {why}{within}; the scale is the supposed depth's"
+            ));
+            (scale, k, None)
+        }
+        (Err(why), None) => {
+            note(format!("warning: no floor placed from --camera-pitch: {why}{within}"));
+            (scale, k, None)
+        }
     }
 }
 
-/// The factor that puts a lifted clip's camera `mounting.height_m` above the
-/// floor under its ankles (`pipeline::scene::floor_under`, with the normal
-/// the mounting's pitch and roll give), and that floor; why not, where the
-/// clip cannot give one.
-fn scale_from_floor(
+/// The camera centre's height above the floor under a lifted clip's ankles
+/// (`pipeline::scene::floor_under`, with the normal the mounting's pitch and
+/// roll give), at the lift's scale; why not, where the clip cannot give one.
+fn lifted_camera_height(
     out: &[pipeline::Frame],
     frames: &[Pose2],
     lengths: &[f64; NUM_BONES],
     mounting: Mounting,
     stills: bool,
-) -> Result<(f64, FloorInfo), String> {
+) -> Result<f64, String> {
     use pipeline::scene::{MIN_FLOOR_FRAMES, floor_under_clip, mounting_up};
     if stills {
         return Err("stills are scaled one by one, and one floor needs a clip".into());
@@ -593,5 +620,5 @@ fn scale_from_floor(
             mounting.pitch_deg
         ));
     }
-    Ok((mounting.height_m / height, FloorInfo::of(mounting)))
+    Ok(height)
 }

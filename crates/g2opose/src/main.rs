@@ -125,13 +125,14 @@ struct LiftArgs {
     /// scale from the floor under the person's ankles. Needs --camera-pitch.
     #[arg(long, requires = "camera_pitch", conflicts_with = "height")]
     camera_height: Option<f64>,
-    /// Degrees the camera looks down from level (negative: up), with
-    /// --camera-height.
-    #[arg(long, requires = "camera_height", allow_negative_numbers = true)]
+    /// Degrees the camera looks down from level (negative: up). Places the
+    /// floor under the person: the output reports it, with the camera height
+    /// it implies; the BVH and the side view stand on it.
+    #[arg(long, allow_negative_numbers = true)]
     camera_pitch: Option<f64>,
     /// Degrees the camera is rolled: from the image's up to the floor's up,
-    /// positive towards the image's right, with --camera-height.
-    #[arg(long, requires = "camera_height", allow_negative_numbers = true, default_value_t = 0.0)]
+    /// positive towards the image's right, with --camera-pitch.
+    #[arg(long, requires = "camera_pitch", allow_negative_numbers = true, default_value_t = 0.0)]
     camera_roll: f64,
     /// With `--input - --to jsonl`: the frames with a person held for Step 1
     /// before the first lifted frame is written.
@@ -250,16 +251,17 @@ fn read_params(path: Option<&Path>) -> Result<pipeline::Params, Error> {
     }
 }
 
-/// `--camera-height`, `--camera-pitch` and `--camera-roll`, checked; `None`
-/// without `--camera-height`.
+/// `--camera-pitch`, `--camera-roll` and `--camera-height`, checked; `None`
+/// without `--camera-pitch`.
 fn mounting(a: &LiftArgs) -> Result<Option<lift::Mounting>, Error> {
-    let Some(height_m) = a.camera_height else { return Ok(None) };
-    if !(height_m.is_finite() && (0.05..=100.0).contains(&height_m)) {
+    let Some(pitch_deg) = a.camera_pitch else { return Ok(None) };
+    if let Some(h) = a.camera_height
+        && !(h.is_finite() && (0.05..=100.0).contains(&h))
+    {
         return Err(Error::Usage(format!(
-            "--camera-height {height_m}: expected metres between 0.05 and 100"
+            "--camera-height {h}: expected metres between 0.05 and 100"
         )));
     }
-    let pitch_deg = a.camera_pitch.unwrap_or(0.0);
     if !(pitch_deg.is_finite() && pitch_deg.abs() < 90.0) {
         return Err(Error::Usage(format!(
             "--camera-pitch {pitch_deg}: expected degrees below level, between -90 and 90"
@@ -273,10 +275,10 @@ fn mounting(a: &LiftArgs) -> Result<Option<lift::Mounting>, Error> {
     }
     if a.input.len() > 1 {
         return Err(Error::Usage(
-            "--camera-height applies to one view; with several, each camera's extrinsics place the views in the world".into(),
+            "--camera-pitch applies to one view; with several, each camera's extrinsics place the views in the world".into(),
         ));
     }
-    Ok(Some(lift::Mounting { height_m, pitch_deg, roll_deg: a.camera_roll }))
+    Ok(Some(lift::Mounting { height_m: a.camera_height, pitch_deg, roll_deg: a.camera_roll }))
 }
 
 fn run_lift(a: &LiftArgs) -> Result<(), Error> {

@@ -451,7 +451,7 @@ pub(crate) fn forward(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lift::Mounting;
+    use crate::lift::{HeightSource, Mounting};
     use proptest::prelude::*;
 
     /// A pose with the given bone lengths and random bone directions.
@@ -479,7 +479,7 @@ mod tests {
             let nodes = hierarchy(&lengths);
             let pose = random_pose(&lengths, &dirs);
             // In the camera's world, and in a floor's of any mounting.
-            let floor = FloorInfo::of(Mounting { height_m: height, pitch_deg: pitch, roll_deg: 0.0 });
+            let floor = FloorInfo::new(Mounting { height_m: None, pitch_deg: pitch, roll_deg: 0.0 }, height, HeightSource::Given);
             let world = if on_floor { World::of(Some(&floor)) } else { World::of(None) };
             let (root, local) = pose_rotations(&nodes, &pose, &world);
             let back = forward(&nodes, &root, &local, &world);
@@ -503,7 +503,11 @@ mod tests {
     fn a_floors_world_has_the_floor_at_y_zero_under_the_camera() {
         for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-20.0, -5.0), (45.0, 10.0)] {
             let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
-            let floor = FloorInfo::of(Mounting { height_m: 1.7, pitch_deg: pitch, roll_deg: roll });
+            let floor = FloorInfo::new(
+                Mounting { height_m: None, pitch_deg: pitch, roll_deg: roll },
+                1.7,
+                HeightSource::Given,
+            );
             let w = World::of(Some(&floor));
             // The camera 1.7 m up; any floor point at Y = 0; the floor's up is +Y.
             assert!((w.in_world(&Vector3::zeros()) - Vector3::new(0.0, 1.7, 0.0)).norm() < 1e-12);
@@ -522,8 +526,11 @@ mod tests {
             assert!((w.in_camera(&w.in_world(&p)) - p).norm() < 1e-12);
         }
         // A level camera's floor world is the camera's, raised by its height.
-        let level =
-            FloorInfo { up: [0.0, -1.0, 0.0], camera_height_m: 2.0, pitch_deg: 0.0, roll_deg: 0.0 };
+        let level = FloorInfo::new(
+            Mounting { height_m: None, pitch_deg: 0.0, roll_deg: 0.0 },
+            2.0,
+            HeightSource::Implied,
+        );
         let p = Vector3::new(0.4, -0.2, 5.0);
         let lifted = World::of(None).in_world(&p) + Vector3::new(0.0, 2.0, 0.0);
         assert!((World::of(Some(&level)).in_world(&p) - lifted).norm() < 1e-12);

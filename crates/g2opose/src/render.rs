@@ -392,7 +392,7 @@ pub(crate) fn encode(scene: &Scene, path: &Path) -> Result<Vec<u8>, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lift::Mounting;
+    use crate::lift::{HeightSource, Mounting};
 
     #[test]
     fn the_side_view_stands_a_floor_level_and_keeps_the_cameras_view_without_one() {
@@ -404,7 +404,11 @@ mod tests {
         assert!((v - Point2::new(0.4, 0.7)).norm() < 1e-12);
         for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-15.0, -4.0)] {
             let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
-            let floor = FloorInfo::of(Mounting { height_m: 1.6, pitch_deg: pitch, roll_deg: roll });
+            let floor = FloorInfo::new(
+                Mounting { height_m: None, pitch_deg: pitch, roll_deg: roll },
+                1.6,
+                HeightSource::Given,
+            );
             let world = World::of(Some(&floor));
             let w = world.in_world(&waist.coords);
             // Every floor point, near or far, lies on one level line in the

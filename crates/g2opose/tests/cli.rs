@@ -36,6 +36,19 @@ fn spawn<I: IntoIterator<Item = S>, S: AsRef<std::ffi::OsStr>>(args: I) -> std::
         .unwrap()
 }
 
+/// The binary on `args` with `input` on its standard input, written from a
+/// thread (the child writes while it reads).
+fn run_with_stdin(args: &[&str], input: &str) -> Output {
+    use std::io::Write;
+    let mut child = spawn(args);
+    let mut stdin = child.stdin.take().unwrap();
+    let text = input.to_owned();
+    let writer = std::thread::spawn(move || stdin.write_all(text.as_bytes()).unwrap());
+    let o = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    o
+}
+
 /// `g2opose lift -i input -c camera` and `extra`.
 fn lift_with(input: &Path, camera: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-c", camera.to_str().unwrap()];
@@ -1864,32 +1877,14 @@ fn a_jittery_clip_is_smoothed_before_lifting_and_says_so() {
 
 #[test]
 fn camera_height_sets_the_metric_scale_from_the_floor() {
-    use pipeline::scene::{floor_under, mounting_up};
+    use pipeline::scene::mounting_up;
     let dir = scratch("camera-height");
     // The synthetic person seen by a camera 12 degrees below level, rolled
     // by 2: the poses turned about the camera centre (docs/cli.md).
-    let (pitch, roll) = (12.0, 2.0);
-    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), f64::to_radians(roll))
-        * Rotation3::from_axis_angle(&Vector3::x_axis(), f64::to_radians(pitch));
-    let truth: Vec<skeleton::Pose3> = pipeline::synthetic::motion(300, 4.5)
-        .iter()
-        .map(|p| skeleton::Pose3 { positions_m: p.positions_m.map(|x| turn * x) })
-        .collect();
-    let up = mounting_up(pitch, roll);
+    let (input, camera_file, truth, height) = mounted_clip(&dir);
+    let own = read_json(&input);
+    let up = mounting_up(12.0, 2.0);
     let spine = pipeline::synthetic::LENGTHS_M[0];
-    let height =
-        floor_under(truth.iter().map(|p| (p, [true, true])), up, spine).unwrap().camera_height();
-    let own = json!({
-        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000], "fps": 50,
-        "frames": truth.iter().map(|p| {
-            let p2 = pipeline::observe(&camera(), &p.positions_m);
-            Value::Array(p2.joints.iter().map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9]))).collect())
-        }).collect::<Vec<_>>(),
-    });
-    let input = dir.join("own.json");
-    write(&input, &own);
-    let camera_file = dir.join("camera.ron");
-    std::fs::write(&camera_file, CAMERA_RON).unwrap();
     let lift = |extra: &[&str]| {
         let mut args =
             vec!["lift", "-i", input.to_str().unwrap(), "-c", camera_file.to_str().unwrap()];
@@ -2010,21 +2005,16 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     });
     let footless = dir.join("footless.json");
     write(&footless, &no_feet);
-    let o = run(&[
-        "lift",
-        "-i",
-        footless.to_str().unwrap(),
-        "-c",
-        camera_file.to_str().unwrap(),
-        "--camera-height",
-        "2",
-        "--camera-pitch",
-        "12",
-    ]);
+    let o = lift_with(&footless, &camera_file, &["--camera-height", "2", "--camera-pitch", "12"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("--camera-height not applied"), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(one(&v)["scale"]["kind"], "supposed_depth");
+    // So does a pitch alone, which then places no floor.
+    let o = lift_with(&footless, &camera_file, &["--camera-pitch", "12"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no floor placed from --camera-pitch"), "{}", stderr(&o));
+    assert!(one(&serde_json::from_slice::<Value>(&o.stdout).unwrap()).get("floor").is_none());
     // Bad mountings are usage errors that name the flag.
     let out = dir.join("out.json");
     let i = input.to_str().unwrap();
@@ -2056,17 +2046,10 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
         })
         .collect();
     let stream = |extra: &[&str]| {
-        use std::io::Write;
         let mut args =
             vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
         args.extend_from_slice(extra);
-        let mut child = spawn(&args);
-        // Written from a thread: the child writes while it reads.
-        let mut stdin = child.stdin.take().unwrap();
-        let text = lines.clone();
-        let writer = std::thread::spawn(move || stdin.write_all(text.as_bytes()).unwrap());
-        let o = child.wait_with_output().unwrap();
-        writer.join().unwrap();
+        let o = run_with_stdin(&args, &lines);
         assert!(o.status.success(), "{}", stderr(&o));
         let text = String::from_utf8(o.stdout).unwrap();
         text.lines().map(|l| serde_json::from_str::<Value>(l).unwrap()).collect::<Vec<_>>()
@@ -2090,7 +2073,7 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     let r = waist(&streamed[150]) / truth[149].positions_m[0].z;
     assert!((r - 1.0).abs() < 0.05, "Waist depth ratio {r} in the stream");
     for args in [
-        vec!["lift", "-i", i, "-o", o, "--camera-pitch", "10"],
+        vec!["lift", "-i", i, "-o", o, "--camera-roll", "2"],
         vec!["lift", "-i", i, "-o", o, "--camera-height", "2"],
         vec![
             "lift",
@@ -2110,6 +2093,153 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
         assert_eq!(r.status.code(), Some(2), "{args:?}: {}", stderr(&r));
         assert!(!out.exists() || std::fs::read_to_string(&out).unwrap() == "previous result");
     }
+}
+
+/// The synthetic person of the test above, seen by a camera 12 degrees below
+/// level and rolled by 2, as a keypoint file and the camera's file; the true
+/// poses; the camera's true height above the floor under them.
+fn mounted_clip(dir: &Path) -> (PathBuf, PathBuf, Vec<skeleton::Pose3>, f64) {
+    use pipeline::scene::{floor_under, mounting_up};
+    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), 2f64.to_radians())
+        * Rotation3::from_axis_angle(&Vector3::x_axis(), 12f64.to_radians());
+    let truth: Vec<skeleton::Pose3> = pipeline::synthetic::motion(300, 4.5)
+        .iter()
+        .map(|p| skeleton::Pose3 { positions_m: p.positions_m.map(|x| turn * x) })
+        .collect();
+    let spine = pipeline::synthetic::LENGTHS_M[0];
+    let up = mounting_up(12.0, 2.0);
+    let height =
+        floor_under(truth.iter().map(|p| (p, [true, true])), up, spine).unwrap().camera_height();
+    let own = json!({
+        "format": "g2opose-keypoints-v1", "layout": "g2opose15", "image_size": [1000, 1000], "fps": 50,
+        "frames": truth.iter().map(|p| {
+            let p2 = pipeline::observe(&camera(), &p.positions_m);
+            Value::Array(p2.joints.iter().map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9]))).collect())
+        }).collect::<Vec<_>>(),
+    });
+    let input = dir.join("own.json");
+    write(&input, &own);
+    let camera_file = dir.join("camera.ron");
+    std::fs::write(&camera_file, CAMERA_RON).unwrap();
+    (input, camera_file, truth, height)
+}
+
+/// `--camera-pitch` without `--camera-height` keeps the scale and places the
+/// floor under the person at it: the camera height it implies is the true one
+/// at the output's scale, the poses are those lifted without it, and the BVH
+/// stands on that floor. With `--height` the implied height is in metres.
+#[test]
+fn camera_pitch_alone_places_the_floor_and_implies_the_camera_height() {
+    let dir = scratch("camera-pitch");
+    let (input, camera_file, truth, height) = mounted_clip(&dir);
+    let spine = pipeline::synthetic::LENGTHS_M[0];
+    let lift = |extra: &[&str]| {
+        let o = lift_with(&input, &camera_file, &[&["-q"], extra].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<Value>(&o.stdout).unwrap()
+    };
+    let plain = lift(&[]);
+    let pitched = lift(&["--camera-pitch", "12", "--camera-roll", "2"]);
+    let (a, b) = (one(&plain), one(&pitched));
+    assert_eq!(b["scale"]["kind"], "supposed_depth");
+    assert_eq!(b["bone_lengths_m"], a["bone_lengths_m"]);
+    for f in [0, 150, 299] {
+        assert_eq!(person_joints(a, f), person_joints(b, f));
+    }
+    let floor = &b["floor"];
+    assert_eq!(floor["camera_height_source"], "implied");
+    let implied = floor["camera_height_m"].as_f64().unwrap();
+    // The output is at the supposed depth's scale: the implied height is the
+    // true one at that scale, within the 5 % that `--camera-height` holds the
+    // size to above (3.6 % when written).
+    let at_scale = height * b["bone_lengths_m"][0].as_f64().unwrap() / spine;
+    assert!((implied / at_scale - 1.0).abs() < 0.05, "{implied} m against {at_scale}");
+    // With the person's height the scale is the height's, and so is the floor's.
+    let tall = lift(&["--height", "1.8", "--camera-pitch", "12", "--camera-roll", "2"]);
+    let c = one(&tall);
+    assert_eq!(c["scale"]["kind"], "height");
+    let k = c["bone_lengths_m"][0].as_f64().unwrap() / b["bone_lengths_m"][0].as_f64().unwrap();
+    let implied_tall = c["floor"]["camera_height_m"].as_f64().unwrap();
+    assert!((implied_tall - k * implied).abs() < 1e-9 * implied_tall);
+    // The BVH stands on the implied floor: Y up from it, the origin under the camera.
+    let up = pipeline::scene::mounting_up(12.0, 2.0).into_inner();
+    let (x, z) = {
+        let x = (Vector3::x() - up * up.x).normalize();
+        (x, x.cross(&up))
+    };
+    let bvh = dir.join("pitched.bvh");
+    let o = lift_with(
+        &input,
+        &camera_file,
+        &["-q", "--camera-pitch", "12", "--camera-roll", "2", "-o", bvh.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let world_to_camera = |w: Vector3<f64>| x * w.x + up * w.y + z * w.z - up * implied;
+    let worst = bvh_round_trip(&std::fs::read(&bvh).unwrap(), &pitched, &world_to_camera);
+    assert!(worst < 1e-4, "BVH joints {worst} m from the JSON's");
+    // A stream's header carries the warm-up's floor the same way.
+    let lines: String = truth
+        .iter()
+        .map(|p| {
+            let p2 = pipeline::observe(&camera(), &p.positions_m);
+            let k: Vec<Value> = p2
+                .joints
+                .iter()
+                .map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9])))
+                .collect();
+            json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "keypoints": k})
+                .to_string()
+                + "\n"
+        })
+        .collect();
+    let o = run_with_stdin(
+        &[
+            "lift",
+            "-q",
+            "-i",
+            "-",
+            "-c",
+            camera_file.to_str().unwrap(),
+            "--to",
+            "jsonl",
+            "--camera-pitch",
+            "12",
+            "--camera-roll",
+            "2",
+        ],
+        &lines,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let header: Value =
+        serde_json::from_str(String::from_utf8(o.stdout).unwrap().lines().next().unwrap()).unwrap();
+    assert_eq!(header["scale"]["kind"], "supposed_depth");
+    assert_eq!(header["floor"]["camera_height_source"], "implied");
+    let streamed = header["floor"]["camera_height_m"].as_f64().unwrap();
+    let at_scale = height * header["bone_lengths_m"][0].as_f64().unwrap() / spine;
+    assert!((streamed / at_scale - 1.0).abs() < 0.05, "{streamed} m against {at_scale}");
+    // Several views have their world from their extrinsics.
+    let out = dir.join("out.json");
+    let (i, c) = (input.to_str().unwrap(), camera_file.to_str().unwrap());
+    rejects(
+        &[
+            "lift",
+            "-i",
+            i,
+            "-i",
+            i,
+            "-c",
+            c,
+            "-c",
+            c,
+            "-o",
+            out.to_str().unwrap(),
+            "--camera-pitch",
+            "10",
+        ],
+        &out,
+        "--camera-pitch applies to one view",
+        2,
+    );
 }
 
 #[test]
