@@ -1118,7 +1118,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 20] = [
+    let beyond: [(&'static str, TakeFromBase); 21] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1143,6 +1143,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+lateral", |p, b| p.terms.elbow_lateral = b.terms.elbow_lateral),
         ("+square", |p, b| p.terms.spine_square = b.terms.spine_square),
         ("+refit", |p, b| p.refit_anchor = b.refit_anchor),
+        ("+tolerance", |p, b| p.solver_rel_tol = b.solver_rel_tol),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1395,7 +1396,8 @@ mod tests {
                 "+kernel",
                 "+lateral",
                 "+square",
-                "+refit"
+                "+refit",
+                "+tolerance"
             ]
         );
         // The paper's steps end at the paper's mode.

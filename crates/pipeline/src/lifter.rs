@@ -1051,15 +1051,20 @@ mod tests {
     }
 
     /// With the defaults the leg rule sees a Neck that was never solved, and
-    /// the warm starts carry each small difference on: on this walk the legs
-    /// agree to 0.01 mm in half the frames and to 9 mm in 95 %.
+    /// the warm starts carry each small difference on, the more so as each
+    /// solve stops early (`solver_rel_tol`): on this walk the legs agree to
+    /// 3.2 mm at the median and 2.5 cm in 90 % of the frames (at a tolerance
+    /// of 1e-3, 0.01 mm and 9 mm in 95 %).
     #[test]
     fn legs_only_lifts_about_the_same_legs_by_default() {
         let mut apart = legs_apart(Params::default());
         let n = apart.len();
         apart.sort_by(f64::total_cmp);
-        assert!(apart[n / 2] < 1e-4, "{:?}", &apart[n / 2..]);
-        assert!(apart[n * 95 / 100] < 0.02, "{:?}", &apart[n * 9 / 10..]);
+        assert!(apart[n / 2] < 0.005, "{:?}", &apart[n / 2..]);
+        assert!(apart[n * 9 / 10] < 0.03, "{:?}", &apart[n * 9 / 10..]);
+        let mut tight = legs_apart(Params { solver_rel_tol: 1e-3, ..Params::default() });
+        tight.sort_by(f64::total_cmp);
+        assert!(tight[n / 2] < 1e-4 && tight[n * 95 / 100] < 0.02, "{:?}", &tight[n / 2..]);
     }
 
     /// The synthetic walk (200 frames at 5 m) lifted with `params`: its

@@ -176,8 +176,10 @@ pub struct Params {
     /// Solver iterations per stage. Default: 10.
     pub max_iterations: usize,
     /// A stage's solve stops when an LM step lowers its cost by less than this
-    /// fraction (graphopt's `rel_cost_tol`). Default: 1e-3: a warm-started
-    /// frame needs millimetres, not machine precision (docs/pipeline.md).
+    /// fraction (graphopt's `rel_cost_tol`). Default: 3e-2: a warm-started
+    /// frame needs millimetres, not machine precision, and stopping there is
+    /// both faster and, left subjects out, more accurate than 1e-3 (the
+    /// default until session 21; docs/pipeline.md, "Solver effort").
     pub solver_rel_tol: f64,
     /// When a stage's first, nearly undamped LM step is rejected, the damping
     /// rises at once to this fraction of the damping at which the stage's
@@ -380,7 +382,7 @@ impl Default for Params {
             terms: Terms::default(),
             corrections: Corrections::default(),
             max_iterations: 10,
-            solver_rel_tol: 1e-3,
+            solver_rel_tol: 3e-2,
             solver_warm_damping: Some(0.25),
             solver_bone_curvature: false,
             velocity_warm_start: 1.0,
@@ -434,6 +436,10 @@ impl Default for Corrections {
 }
 
 impl Params {
+    /// The solver tolerance at which `--mode paper` was measured (the default
+    /// until session 21), so that its numbers still reproduce.
+    pub const PAPER_SOLVER_REL_TOL: f64 = 1e-3;
+
     /// The paper's Algorithm 1 as this project reads it (docs/pipeline.md):
     /// the defaults with every rule beyond the paper switched off (the Head,
     /// ankle and wrist rules, the knee and elbow terms and the orientation
@@ -475,6 +481,7 @@ impl Params {
         p.both_directions = false;
         p.depth_window_s = 0.0;
         p.solver_warm_damping = None;
+        p.solver_rel_tol = Self::PAPER_SOLVER_REL_TOL;
         p
     }
 
