@@ -479,7 +479,7 @@ mod tests {
             let nodes = hierarchy(&lengths);
             let pose = random_pose(&lengths, &dirs);
             // In the camera's world, and in a floor's of any mounting.
-            let floor = FloorInfo::new(Mounting { height_m: None, pitch_deg: pitch, roll_deg: 0.0 }, height, HeightSource::Given);
+            let floor = FloorInfo::new(Mounting { height_m: Some(height), pitch_deg: pitch, roll_deg: 0.0 }, height, HeightSource::Given);
             let world = if on_floor { World::of(Some(&floor)) } else { World::of(None) };
             let (root, local) = pose_rotations(&nodes, &pose, &world);
             let back = forward(&nodes, &root, &local, &world);
@@ -504,7 +504,7 @@ mod tests {
         for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-20.0, -5.0), (45.0, 10.0)] {
             let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
             let floor = FloorInfo::new(
-                Mounting { height_m: None, pitch_deg: pitch, roll_deg: roll },
+                Mounting { height_m: Some(1.7), pitch_deg: pitch, roll_deg: roll },
                 1.7,
                 HeightSource::Given,
             );

@@ -405,7 +405,7 @@ mod tests {
         for (pitch, roll) in [(0.0, 0.0), (12.0, 2.0), (-15.0, -4.0)] {
             let up = pipeline::scene::mounting_up(pitch, roll).into_inner();
             let floor = FloorInfo::new(
-                Mounting { height_m: None, pitch_deg: pitch, roll_deg: roll },
+                Mounting { height_m: Some(1.6), pitch_deg: pitch, roll_deg: roll },
                 1.6,
                 HeightSource::Given,
             );

@@ -49,6 +49,20 @@ fn run_with_stdin(args: &[&str], input: &str) -> Output {
     o
 }
 
+/// Each frame of a `g2opose-keypoints-v1` file as one JSON Lines record.
+fn jsonl_lines(keypoints_file: &Value) -> String {
+    keypoints_file["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| {
+            json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "keypoints": f})
+                .to_string()
+                + "\n"
+        })
+        .collect()
+}
+
 /// `g2opose lift -i input -c camera` and `extra`.
 fn lift_with(input: &Path, camera: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-c", camera.to_str().unwrap()];
@@ -482,17 +496,7 @@ fn mediapipe_own_format_h36m_and_stdin_agree() {
     assert_eq!(from_file["fps"], 25.0);
 
     // The same through stdin, as CSV.
-    let mut child = spawn(["lift", "--input", "-", "--to", "csv"]);
-    {
-        use std::io::Write;
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(serde_json::to_string(&own).unwrap().as_bytes())
-            .unwrap();
-    }
-    let o = child.wait_with_output().unwrap();
+    let o = run_with_stdin(&["lift", "--input", "-", "--to", "csv"], &own.to_string());
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = String::from_utf8(o.stdout).unwrap();
     assert_eq!(csv.lines().count(), 1 + 30 * 15);
@@ -1275,9 +1279,8 @@ fn json_lines_on_stdin_stream_out_frame_by_frame() {
     let from_dir = dir.join("dir.json");
     let o = run(&strs(&lift_args(&op, &camera, &from_dir, &[])));
     assert!(o.status.success(), "{}", stderr(&o));
-    let mut child = spawn(["lift", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "json"]);
-    child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o =
+        run_with_stdin(&["lift", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "json"], &text);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("JSON Lines"), "{}", stderr(&o));
     let whole: Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -1886,10 +1889,7 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     let up = mounting_up(12.0, 2.0);
     let spine = pipeline::synthetic::LENGTHS_M[0];
     let lift = |extra: &[&str]| {
-        let mut args =
-            vec!["lift", "-i", input.to_str().unwrap(), "-c", camera_file.to_str().unwrap()];
-        args.extend_from_slice(extra);
-        let o = run(&args);
+        let o = lift_with(&input, &camera_file, extra);
         assert!(o.status.success(), "{}", stderr(&o));
         (serde_json::from_slice::<Value>(&o.stdout).unwrap(), stderr(&o))
     };
@@ -2033,18 +2033,7 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     );
     // A stream takes its floor from its warm-up: the header says so, and
     // every line is at that scale.
-    let lines: String = own["frames"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| {
-            serde_json::to_string(
-                &json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "keypoints": f}),
-            )
-            .unwrap()
-                + "\n"
-        })
-        .collect();
+    let lines = jsonl_lines(&own);
     let stream = |extra: &[&str]| {
         let mut args =
             vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
@@ -2131,7 +2120,7 @@ fn mounted_clip(dir: &Path) -> (PathBuf, PathBuf, Vec<skeleton::Pose3>, f64) {
 #[test]
 fn camera_pitch_alone_places_the_floor_and_implies_the_camera_height() {
     let dir = scratch("camera-pitch");
-    let (input, camera_file, truth, height) = mounted_clip(&dir);
+    let (input, camera_file, _, height) = mounted_clip(&dir);
     let spine = pipeline::synthetic::LENGTHS_M[0];
     let lift = |extra: &[&str]| {
         let o = lift_with(&input, &camera_file, &[&["-q"], extra].concat());
@@ -2178,20 +2167,7 @@ fn camera_pitch_alone_places_the_floor_and_implies_the_camera_height() {
     let worst = bvh_round_trip(&std::fs::read(&bvh).unwrap(), &pitched, &world_to_camera);
     assert!(worst < 1e-4, "BVH joints {worst} m from the JSON's");
     // A stream's header carries the warm-up's floor the same way.
-    let lines: String = truth
-        .iter()
-        .map(|p| {
-            let p2 = pipeline::observe(&camera(), &p.positions_m);
-            let k: Vec<Value> = p2
-                .joints
-                .iter()
-                .map(|k| k.map_or(json!([0, 0, 0]), |k| json!([k.pixel().x, k.pixel().y, 0.9])))
-                .collect();
-            json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "keypoints": k})
-                .to_string()
-                + "\n"
-        })
-        .collect();
+    let lines = jsonl_lines(&read_json(&input));
     let o = run_with_stdin(
         &[
             "lift",
