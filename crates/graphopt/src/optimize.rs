@@ -492,10 +492,14 @@ impl Workspace {
                 // linearized (rejections outnumber accepted steps two to one in
                 // the lifter's solves; docs/benchmarks.md). The system of the
                 // state before is kept, in case the linearization fails.
+                // A step predicted not to lower the cost is rejected unseen,
+                // and a trial's cost is summed only while it can still be
+                // accepted: with `predicted > 0`, `rho > 0` is `new_cost < cost`.
                 self.save_and_apply(graph);
-                if let Some((new_chi2, new_cost)) = self.cost(graph) {
+                let trial = if predicted > 0.0 { self.cost(graph, cost) } else { None };
+                if let Some((new_chi2, new_cost)) = trial {
                     let rho = (cost - new_cost) / predicted;
-                    if new_cost.is_finite() && rho > 0.0 && predicted > 0.0 {
+                    if new_cost.is_finite() && rho > 0.0 {
                         let gain = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
                         // Unless asked to check its Jacobians, a step after
                         // which the solve stops is not linearized: nothing
@@ -827,17 +831,30 @@ impl Workspace {
 
     /// The `(chi2, cost)` at the graph's state, summed as [`Workspace::linearize`] sums
     /// it (both through [`weighted_residual`], so the two agree to the bit),
-    /// without the Jacobians; `None` if a residual is not finite.
-    fn cost(&mut self, graph: &Graph) -> Option<(f64, f64)> {
+    /// without the Jacobians; `None` if a residual is not finite, or once the
+    /// cost so far reaches `bound`.
+    ///
+    /// Every kernel's `rho` is non-negative for a non-negative squared error,
+    /// and adding a non-negative number never lowers a floating-point sum, so
+    /// a partial sum at `bound` means the whole one is too. A negative term
+    /// (an information that is not positive semi-definite) turns the early
+    /// stop off for the rest of the pass.
+    pub(crate) fn cost(&mut self, graph: &Graph, bound: f64) -> Option<(f64, f64)> {
         let (mut chi2, mut cost) = (0.0, 0.0);
+        let mut monotone = true;
         for &e in &self.active_edges {
             let e = e as usize;
             let edge = &*graph.edges[e];
             let dim = edge.dim();
             let (r, wr) = (&mut self.residual[..dim], &mut self.weighted[..dim]);
             let s = weighted_residual(edge, &Vertices::new(&graph.values), r, wr)?;
+            let term = robustify(graph.kernels[e].as_ref(), s).0;
             chi2 += s;
-            cost += robustify(graph.kernels[e].as_ref(), s).0;
+            cost += term;
+            monotone &= term >= 0.0;
+            if monotone && cost >= bound {
+                return None;
+            }
         }
         Some((chi2, cost))
     }
@@ -858,7 +875,11 @@ impl Workspace {
 
     /// Builds `H` (block storage, loaded into the backend), `g` and the diagonal;
     /// returns `(chi2, cost)` over all edges that touch a free vertex.
-    fn linearize(&mut self, graph: &Graph, iteration: usize) -> Result<(f64, f64), Error> {
+    pub(crate) fn linearize(
+        &mut self,
+        graph: &Graph,
+        iteration: usize,
+    ) -> Result<(f64, f64), Error> {
         self.blocks.fill(0.0);
         self.gradient.fill(0.0);
         let mut chi2 = 0.0;

@@ -1,4 +1,4 @@
-//! Unit tests of crate internals: the fill-reducing ordering.
+//! Unit tests of crate internals: the fill-reducing ordering and the bounded trial cost.
 
 use crate::edges::EdgeSe2;
 use crate::linear::Backend;
@@ -56,4 +56,42 @@ fn a_grid_factor_is_much_sparser_than_dense() {
     // ordering of a 30x30 grid approaches the band, about n * 90.
     assert!(len * 20 < dense, "factor has {len} entries, dense {dense}");
     assert!(len < n * 60, "factor has {len} entries for {n} unknowns");
+}
+
+proptest::proptest! {
+    /// LM sums a trial step's cost only while the step can still be accepted
+    /// (`Workspace::cost` with a bound): on robustified problems far from and
+    /// near their optimum, the bounded sum stops exactly when the whole sum
+    /// reaches the bound, and otherwise agrees with the linearization's sum to
+    /// the bit.
+    #[test]
+    fn a_bounded_cost_stops_only_at_its_bound(
+        seed in 0u64..1000,
+        noise in 0.0f64..0.5,
+        kernel in 0usize..4,
+        fraction in 0.0f64..2.0,
+    ) {
+        use crate::kernel::Kernel;
+        let mut s = crate::testing::point_tree(15, noise, seed);
+        let kernel = [
+            None,
+            Some(Kernel::Huber { delta: 0.01 }),
+            Some(Kernel::Cauchy { delta: 0.01 }),
+            Some(Kernel::GemanMcClure { delta: 0.01 }),
+        ][kernel];
+        for e in 0..s.graph.edge_count() {
+            s.graph.set_kernel(crate::EdgeId::from_index(e), kernel);
+        }
+        let mut ws = Workspace::new(&s.graph, LinearSolver::Auto).unwrap();
+        let (chi2, cost) = ws.linearize(&s.graph, 0).unwrap();
+        proptest::prop_assert_eq!(ws.cost(&s.graph, f64::INFINITY), Some((chi2, cost)));
+        for bound in [cost * fraction, cost, f64::from_bits(cost.to_bits() + 1)] {
+            let bounded = ws.cost(&s.graph, bound);
+            if cost >= bound {
+                proptest::prop_assert_eq!(bounded, None);
+            } else {
+                proptest::prop_assert_eq!(bounded, Some((chi2, cost)));
+            }
+        }
+    }
 }
