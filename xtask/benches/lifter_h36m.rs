@@ -16,8 +16,7 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use eval::h36m::Dataset;
 use pipeline::{
-    Lifter, Params, bone_lengths, lift_clip, reach_thighs, recover_proportions,
-    spine_length_at_depth,
+    Lifter, Params, bone_lengths, lift_clip, reach_legs, recover_proportions, spine_length_at_depth,
 };
 use skeleton::{HeadPoint, Layout, Pose2, RawKeypoint};
 
@@ -99,23 +98,23 @@ fn lifter(c: &mut Criterion) {
         let curved = Params { solver_bone_curvature: true, ..params.clone() };
         group.bench_function(format!("{name}_curvature"), |b| b.iter(|| stream(&curved)));
         // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
-        // forward pass of the legs, `reach_thighs`), then both directions
+        // forward pass of the legs, `reach_legs`), then both directions
         // (`lift_clip`); frames per second of the clip: on one thread, and with
         // the two passes of `lift_clip` on two.
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let clip = || {
-            let lengths = reach_thighs(camera, &lengths, &params, frames, *fps).unwrap();
+            let lengths = reach_legs(camera, &lengths, &params, frames, *fps).unwrap();
             black_box(lift_clip(camera, &lengths, &params, frames, *fps, &|| {}).unwrap())
         };
         // The reach alone: one forward pass of the legs.
         group.bench_function(format!("{name}_reach"), |b| {
-            b.iter(|| black_box(reach_thighs(camera, &lengths, &params, frames, *fps).unwrap()))
+            b.iter(|| black_box(reach_legs(camera, &lengths, &params, frames, *fps).unwrap()))
         });
         group.bench_function(format!("{name}_clip"), |b| b.iter(|| one.install(clip)));
         group.bench_function(format!("{name}_clip_two_threads"), |b| b.iter(clip));
         // What follows the lift of a whole clip: the smoothing
         // (`smooth_clip`) and the refit (`refit_clip`), on the lifted clip.
-        let reached = reach_thighs(camera, &lengths, &params, frames, *fps).unwrap();
+        let reached = reach_legs(camera, &lengths, &params, frames, *fps).unwrap();
         let lifted = lift_clip(camera, &reached, &params, frames, *fps, &|| {}).unwrap();
         let noise = pipeline::scene::keypoint_noise_px(frames);
         group.bench_function(format!("{name}_smooth_refit"), |b| {

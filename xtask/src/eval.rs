@@ -618,7 +618,7 @@ enum Pass {
 
 /// Lifts one view with bone lengths `lengths` and returns its frames, the
 /// seconds it took and the lengths it was lifted with: those of the clip's
-/// thighs' reach (`pipeline::reach_thighs`, timed with the lift) unless a
+/// legs' reach (`pipeline::reach_legs`, timed with the lift) unless a
 /// diagnostic gives the start or the depth.
 fn lift_view(
     view: &View,
@@ -630,7 +630,7 @@ fn lift_view(
     let t = std::time::Instant::now();
     if !gt_init && !oracle_depth {
         let inputs = view.inputs(params);
-        let lengths = pipeline::reach_thighs(&view.camera, &lengths, params, inputs, view.fps)
+        let lengths = pipeline::reach_legs(&view.camera, &lengths, params, inputs, view.fps)
             .map_err(|e| e.to_string())?;
         let out = pipeline::lift_clip(&view.camera, &lengths, params, inputs, view.fps, &|| {});
         return Ok((out.map_err(|e| e.to_string())?, t.elapsed().as_secs_f64(), lengths));
@@ -1118,7 +1118,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 21] = [
+    let beyond: [(&'static str, TakeFromBase); 22] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1144,6 +1144,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+square", |p, b| p.terms.spine_square = b.terms.spine_square),
         ("+refit", |p, b| p.refit_anchor = b.refit_anchor),
         ("+tolerance", |p, b| p.solver_rel_tol = b.solver_rel_tol),
+        ("+shins", |p, b| p.shin_reach_quantile = b.shin_reach_quantile),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1397,7 +1398,8 @@ mod tests {
                 "+lateral",
                 "+square",
                 "+refit",
-                "+tolerance"
+                "+tolerance",
+                "+shins",
             ]
         );
         // The paper's steps end at the paper's mode.

@@ -56,6 +56,7 @@ pub(crate) fn lift_demo() -> Result<Summary, Error> {
         mounting: None,
         progress: false,
         proportions: None,
+        reach_gains: None,
     };
     let lifted = lift::lift(&input, &input.frames, &camera, &options, &mut Vec::new())?;
     // A Waist that follows the person's depth puts the clip at the scale of its

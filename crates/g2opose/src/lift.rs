@@ -289,6 +289,9 @@ pub(crate) struct Options {
     /// Bone proportions from elsewhere (several views' Step 1) instead of this
     /// input's own.
     pub(crate) proportions: Option<[f64; NUM_BONES]>,
+    /// Each bone's gain from the legs' reach measured elsewhere (over several
+    /// views, [`reach_gains`]) instead of this clip's own `pipeline::reach_legs`.
+    pub(crate) reach_gains: Option<[f64; NUM_BONES]>,
 }
 
 /// `frame` with its keypoints undistorted through `camera`, and how many were
@@ -401,6 +404,66 @@ pub(crate) fn step1(
     Ok((proportions, spine))
 }
 
+/// Each bone's gain, reached over unreached, from `pipeline::reach_legs` on
+/// this clip of `person` as [`lift`] would lift it (1 for every bone of
+/// stills, which are not reached). Several views of one person take each
+/// bone's largest gain over the views, so that its bones reach every view's
+/// rays and every view keeps the same proportions.
+pub(crate) fn reach_gains(
+    input: &Input,
+    person: &[Pose2],
+    camera: &Camera,
+    options: &Options,
+) -> Result<[f64; NUM_BONES], Error> {
+    if input.stills {
+        return Ok([1.0; NUM_BONES]);
+    }
+    let pinhole = camera.without_distortion();
+    let clip = Prepared::new(input, person, camera, options, &mut Vec::new())?;
+    let reached =
+        pipeline::reach_legs(&pinhole, &clip.lengths, &options.params, &clip.frames, clip.fps)
+            .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
+    Ok(std::array::from_fn(|b| reached[b] / clip.lengths[b]))
+}
+
+/// One person's 2D as [`lift`] lifts it, and Step 1 on it.
+struct Prepared {
+    /// Undistorted, and smoothed where they jitter ([`prepare`]).
+    frames: Vec<Pose2>,
+    fps: f64,
+    /// The keypoint noise measured before any smoothing.
+    noise_px: Option<f64>,
+    proportions: [f64; NUM_BONES],
+    /// Step 1's spine at the supposed depth.
+    spine: f64,
+    /// Step 1's lengths at the supposed depth.
+    lengths: [f64; NUM_BONES],
+}
+
+impl Prepared {
+    fn new(
+        input: &Input,
+        person: &[Pose2],
+        camera: &Camera,
+        options: &Options,
+        notes: &mut Vec<String>,
+    ) -> Result<Self, Error> {
+        let params = &options.params;
+        let (frames, fps, noise_px) = prepare(input, person, camera, params, notes);
+        let (proportions, spine) = step1(
+            &input.path,
+            &frames,
+            &camera.without_distortion(),
+            params,
+            input.stills,
+            options.proportions,
+            &mut |n| notes.push(n),
+        )?;
+        let lengths = bone_lengths(&proportions, spine);
+        Ok(Self { frames, fps, noise_px, proportions, spine, lengths })
+    }
+}
+
 /// Lifts one person of `input` through `camera`: `person`, one pose per input
 /// frame (`input.frames`, or one track of `input.people`).
 ///
@@ -416,17 +479,8 @@ pub(crate) fn lift(
 ) -> Result<Lifted, Error> {
     let pinhole = camera.without_distortion();
     let params = &options.params;
-    let (frames, fps, noise_px) = prepare(input, person, camera, params, notes);
-    let (proportions, spine) = step1(
-        &input.path,
-        &frames,
-        &pinhole,
-        params,
-        input.stills,
-        options.proportions,
-        &mut |n| notes.push(n),
-    )?;
-    let mut lengths = bone_lengths(&proportions, spine);
+    let Prepared { frames, fps, noise_px, proportions, spine, mut lengths } =
+        Prepared::new(input, person, camera, options, notes)?;
     let new_lifter = |lengths| {
         Lifter::new(pinhole, lengths, params.clone())
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))
@@ -475,9 +529,13 @@ pub(crate) fn lift(
                 bar.set_position(n);
             }
         };
-        // The thighs long enough for this clip (Params::thigh_reach_quantile).
-        lengths = pipeline::reach_thighs(&pinhole, &lengths, params, &frames, fps)
-            .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
+        // The thighs and shins long enough for this clip (Params::thigh_reach_quantile,
+        // Params::shin_reach_quantile), or for every view of the person.
+        lengths = match options.reach_gains {
+            Some(gains) => std::array::from_fn(|b| lengths[b] * gains[b]),
+            None => pipeline::reach_legs(&pinhole, &lengths, params, &frames, fps)
+                .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?,
+        };
         out = pipeline::lift_clip(&pinhole, &lengths, params, &frames, fps, &tick)
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
     }

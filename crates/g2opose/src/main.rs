@@ -367,6 +367,7 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
         mounting,
         progress: !a.quiet,
         proportions: None,
+        reach_gains: None,
     };
     let (tracks, who) = people::choose(&input, a.person)?;
     if let Some(n) = who {

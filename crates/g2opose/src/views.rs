@@ -246,13 +246,23 @@ pub(crate) fn run(
             .collect();
         let proportions: Option<[f64; NUM_BONES]> =
             pipeline::recover_proportions(&[undistorted.as_slice()], &params).ok();
-        let options = lift::Options {
+        let mut options = lift::Options {
             params: params.clone(),
             height_m: a.height,
             mounting: None,
             progress: false,
             proportions,
+            reach_gains: None,
         };
+        // The legs' reach over every view: each bone the longest any view asks for.
+        let mut gains = [1.0f64; NUM_BONES];
+        for (v, t) in &seen {
+            let g = lift::reach_gains(&inputs[*v], &t.frames, &views[*v].camera, &options)?;
+            for (a, b) in gains.iter_mut().zip(g) {
+                *a = a.max(b);
+            }
+        }
+        options.reach_gains = Some(gains);
         for (v, t) in &seen {
             let mut notes = Vec::new();
             let l = lift::lift(&inputs[*v], &t.frames, &views[*v].camera, &options, &mut notes)?;

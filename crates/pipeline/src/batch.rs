@@ -1,6 +1,7 @@
 //! Whole clips: one lifter forward and, with [`Params::both_directions`], one
 //! backward, combined frame by frame; many independent clips in parallel;
-//! the thighs lengthened to reach their knees over a clip ([`reach_thighs`]).
+//! the thighs and shins lengthened to reach their keypoints' rays over a clip
+//! ([`reach_legs`]).
 
 use camera::Camera;
 use rayon::prelude::*;
@@ -44,8 +45,9 @@ pub const AGREE_M: f64 = 0.01;
 /// but `reinitialized` and `jump`, which say where the input itself breaks, are
 /// the forward pass's. A frame that only one pass could solve keeps that pass's
 /// pose. `progress` is called once per frame lifted, by either pass, from
-/// either thread. It lifts with `lengths_m` as given: [`reach_thighs`] first
-/// gives the lengths that [`Params::thigh_reach_quantile`] asks for, as
+/// either thread. It lifts with `lengths_m` as given: [`reach_legs`] first
+/// gives the lengths that [`Params::thigh_reach_quantile`] and
+/// [`Params::shin_reach_quantile`] ask for, as
 /// `g2opose lift`, `cargo xtask eval` and [`lift_sequences`] do.
 ///
 /// # Errors
@@ -98,66 +100,93 @@ fn pass(
         .collect()
 }
 
-/// The bone lengths `lengths_m` with both thighs raised for this clip
-/// ([`Params::thigh_reach_quantile`]; unchanged when that is `None`).
+/// The bone lengths `lengths_m` with both thighs and both shins raised for
+/// this clip ([`Params::thigh_reach_quantile`], [`Params::shin_reach_quantile`];
+/// unchanged where those are `None`).
 ///
 /// The clip's legs are lifted once forward, as [`lift_clip`] would lift them
 /// but without its backward pass and without the upper body (about half a
-/// pass; the legs as a full lift's but for what the leg rule takes from the
+/// pass; the legs as a full lifter's but for what the leg rule takes from the
 /// unsolved Neck). In each lifted frame the gap between the hip and
 /// the knee's camera ray is the shortest the thigh can be and still put the
 /// knee on its ray; each thigh's ratio of that gap to its length is taken at
-/// the quantile over the frames, the two thighs' ratios are averaged (the
+/// its quantile over the frames, the two thighs' ratios are averaged (the
 /// skeleton is symmetric), and both thighs are lengthened by it when it is
-/// above 1. They are never shortened: a gap only bounds a bone from below.
-/// A clip with fewer than [`MIN_REACH_FRAMES`] solved frames that show a knee
-/// keeps its lengths (the hip is the lifted one, detected or not).
+/// above 1. The shins likewise, from the knee's ray to the ankle's: the gap
+/// from the point of the knee's ray nearest the lifted knee (the pass placed
+/// the knee with the thighs before their reach, so it may lie off its ray)
+/// to the ankle's ray. Bones are never shortened: a gap only bounds a bone
+/// from below. A bone pair with fewer than [`MIN_REACH_FRAMES`] solved frames
+/// that show both of its joints' keypoints keeps its lengths.
 ///
 /// # Errors
 ///
 /// A lifter's error ([`Lifter::new`], [`Lifter::lift`]).
-pub fn reach_thighs(
+pub fn reach_legs(
     camera: &Camera,
     lengths_m: &[f64; NUM_BONES],
     params: &Params,
     frames: &[Pose2],
     fps: f64,
 ) -> Result<[f64; NUM_BONES], Error> {
-    let Some(q) = params.thigh_reach_quantile else { return Ok(*lengths_m) };
-    let once = Params { both_directions: false, thigh_reach_quantile: None, ..params.clone() };
+    let (thighs_q, shins_q) = (params.thigh_reach_quantile, params.shin_reach_quantile);
+    if thighs_q.is_none() && shins_q.is_none() {
+        return Ok(*lengths_m);
+    }
+    let once = Params {
+        both_directions: false,
+        thigh_reach_quantile: None,
+        shin_reach_quantile: None,
+        ..params.clone()
+    };
     let depths = clip_depths(camera, lengths_m, &once, frames, fps);
     let lifter = Lifter::new(*camera, *lengths_m, once)?.legs_only();
     let out = pass(lifter, frames, depths.as_deref(), 0..frames.len(), &|| {})?;
-    let thighs = [Joint::LeftKnee, Joint::RightKnee];
-    let mut ratios: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let sides = [
+        (Joint::LeftHip, Joint::LeftKnee, Joint::LeftAnkle),
+        (Joint::RightHip, Joint::RightKnee, Joint::RightAnkle),
+    ];
+    let bone = |j: Joint| j.bone().map_or(0, |b| b.index());
+    // Per side: the thigh's and the shin's ratios of gap to length.
+    let mut thighs: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let mut shins: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for (f, p2) in out.iter().zip(frames) {
         let Some(pose) = f.pose.as_ref().filter(|_| f.diagnostics.solved) else { continue };
-        for (knee, ratios) in thighs.iter().zip(&mut ratios) {
-            let (Some(hip), Some(bone)) = (knee.parent(), knee.bone()) else { continue };
-            let Some(ray) = p2.get(*knee).and_then(|k| camera.back_project(&k.pixel()).ok()) else {
-                continue;
-            };
-            let r = ray.distance_to(&pose.get(hip)) / lengths_m[bone.index()];
+        let ray = |j: Joint| p2.get(j).and_then(|k| camera.back_project(&k.pixel()).ok());
+        for (k, &(hip, knee, ankle)) in sides.iter().enumerate() {
+            let Some(knee_ray) = ray(knee) else { continue };
+            let r = knee_ray.distance_to(&pose.get(hip)) / lengths_m[bone(knee)];
             if r.is_finite() {
-                ratios.push(r);
+                thighs[k].push(r);
+            }
+            let Some(ankle_ray) = ray(ankle) else { continue };
+            let on_ray = knee_ray.at(knee_ray.direction.dot(&pose.get(knee).coords).max(0.0));
+            let r = ankle_ray.distance_to(&on_ray) / lengths_m[bone(ankle)];
+            if r.is_finite() {
+                shins[k].push(r);
             }
         }
     }
-    if ratios.iter().any(|r| r.len() < MIN_REACH_FRAMES) {
-        return Ok(*lengths_m);
+    let mut reached = *lengths_m;
+    let knees = [Joint::LeftKnee, Joint::RightKnee];
+    let ankles = [Joint::LeftAnkle, Joint::RightAnkle];
+    for (q, ratios, children) in [(thighs_q, thighs, knees), (shins_q, shins, ankles)] {
+        let Some(q) = q else { continue };
+        if ratios.iter().any(|r| r.len() < MIN_REACH_FRAMES) {
+            continue;
+        }
+        let [left, right] = ratios.map(|mut r| crate::proportions::quantile_of(&mut r, q));
+        let (Some(left), Some(right)) = (left, right) else { continue };
+        let gain = (0.5 * (left + right)).max(1.0);
+        for j in children {
+            reached[bone(j)] *= gain;
+        }
     }
-    let [left, right] = ratios.map(|mut r| crate::proportions::quantile_of(&mut r, q));
-    let (Some(left), Some(right)) = (left, right) else { return Ok(*lengths_m) };
-    let k = (0.5 * (left + right)).max(1.0);
-    let mut out = *lengths_m;
-    for b in thighs.iter().filter_map(|j| j.bone()) {
-        out[b.index()] *= k;
-    }
-    Ok(out)
+    Ok(reached)
 }
 
-/// The fewest solved frames showing a knee from which [`reach_thighs`]
-/// lengthens the thighs.
+/// The fewest solved frames showing a bone's joints from which [`reach_legs`]
+/// lengthens it.
 pub const MIN_REACH_FRAMES: usize = 10;
 
 /// [`lift_clip`] with the Waist of each frame held at `depths_m[i]`
@@ -252,7 +281,7 @@ pub type LiftedClip = (Vec<Frame>, [f64; NUM_BONES]);
 
 /// Lifts independent clips (each a person seen by `camera`, with Step 1's bone
 /// lengths `lengths_m`, at `fps`) in parallel across the cores, each as
-/// `g2opose lift` lifts one: [`reach_thighs`], then [`lift_clip`] with the
+/// `g2opose lift` lifts one: [`reach_legs`], then [`lift_clip`] with the
 /// lengths it gives. The output is in input order, each clip's frames with the
 /// lengths they were lifted with, and the same as lifting the clips one by one.
 ///
@@ -269,7 +298,7 @@ pub fn lift_sequences(
     sequences
         .par_iter()
         .map(|frames| {
-            let lengths = reach_thighs(camera, lengths_m, params, frames, fps)?;
+            let lengths = reach_legs(camera, lengths_m, params, frames, fps)?;
             Ok((lift_clip(camera, &lengths, params, frames, fps, &|| {})?, lengths))
         })
         .collect()

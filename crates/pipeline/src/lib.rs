@@ -5,7 +5,7 @@
 //! and lengths at a supposed depth ([`spine_length_at_depth`], [`bone_lengths`]);
 //! a [`Lifter`] is then built once per person and camera and takes one 2D frame
 //! at a time ([`Lifter::lift`]), returning the 3D pose and [`Diagnostics`].
-//! [`lift_clip`] lifts a whole clip (after [`reach_thighs`]), [`lift_sequences`]
+//! [`lift_clip`] lifts a whole clip (after [`reach_legs`]), [`lift_sequences`]
 //! many independent clips in parallel, each with its own reach. Every parameter is
 //! in [`Params`], with the paper's defaults, loadable from RON.
 //! [`synthetic`] animates a skeleton for tests, benchmarks and the demo.
@@ -28,7 +28,7 @@
 
 pub use crate::batch::{
     AGREE_M, HIP_TOLERANCE_M, LiftedClip, MIN_REACH_FRAMES, lift_clip, lift_clip_at,
-    lift_sequences, reach_thighs,
+    lift_sequences, reach_legs,
 };
 pub use crate::error::Error;
 pub use crate::lifter::{Corrections, Diagnostics, Frame, Lifter, MovedJoints, StageReport};

@@ -353,7 +353,7 @@ impl Lifter {
     /// This lifter solving only the legs (the Waist, hips, knees and ankles)
     /// of each frame, as a full lifter would, the upper body left where it was
     /// initialized: for a pass that needs only the legs, at about half the
-    /// cost ([`crate::reach_thighs`]). The legs are a full lifter's but for
+    /// cost ([`crate::reach_legs`]). The legs are a full lifter's but for
     /// two things that look past them: the leg rule's body front (Step 4) takes
     /// a Neck that was never solved, and a retry
     /// ([`Params::retry_reprojection_px`]) is judged on the leg joints alone;

@@ -57,17 +57,23 @@ pub struct Params {
     /// Step 1. `cargo xtask eval` gives each subject the mean of the other
     /// subjects' true proportions. Default: `None`.
     pub proportion_prior: Option<[f64; skeleton::NUM_BONES]>,
-    /// Before a whole clip is lifted ([`crate::reach_thighs`]): lift its legs
+    /// Before a whole clip is lifted ([`crate::reach_legs`]): lift its legs
     /// once forward, and raise both thighs so that, in this quantile of the frames,
     /// the lifted hip lies within the thigh's length of the knee's camera ray.
     /// Step 1 sees a thigh side-on less often than the spine it is measured
     /// against, so its thighs come out short; a short thigh cannot reach the
     /// knee's ray where the leg stands square to it, and on Human3.6M the
     /// legs were the bones whose lengths mattered most (their true proportions
-    /// alone: 77.2 -> 67.6 mm; docs/pipeline.md). Only the thighs: raising
-    /// every bone this way measured worse. Not in the paper; `None` is off.
-    /// Default: 0.99.
+    /// alone: 77.2 -> 67.6 mm; docs/pipeline.md). Not in the paper; `None` is
+    /// off. Default: 0.99.
     pub thigh_reach_quantile: Option<f64>,
+    /// In the same pass ([`crate::reach_legs`]): raise both shins so that, in
+    /// this quantile of the frames, the knee's ray (at its point nearest the
+    /// lifted knee) lies within the shin's length of the ankle's ray. Only
+    /// the legs: the pass has no upper body. Chosen leaving subjects out on
+    /// Human3.6M over 0.5-0.99 (docs/results.md, session 22). Not in the
+    /// paper; `None` is off. Default: 0.9.
+    pub shin_reach_quantile: Option<f64>,
     /// Raise limb proportions to anthropometric lower bounds (Winter's segment
     /// lengths with a margin; not in the paper): a clip that never shows a limb
     /// side-on foreshortens it in every frame (docs/pipeline.md). Default: on.
@@ -364,6 +370,7 @@ impl Default for Params {
             proportion_bounds: true,
             proportion_prior: None,
             thigh_reach_quantile: Some(0.99),
+            shin_reach_quantile: Some(0.9),
             exact_bone_lengths: true,
             clip_smoothing_s: 0.2,
             clip_smoothing_outliers: Some(40.0),
@@ -473,6 +480,7 @@ impl Params {
         p.proportion_bounds = false;
         p.proportion_prior = None;
         p.thigh_reach_quantile = None;
+        p.shin_reach_quantile = None;
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
         p.clip_smoothing_outliers = None;
@@ -492,6 +500,7 @@ impl Params {
     pub fn streaming() -> Self {
         Self {
             thigh_reach_quantile: None,
+            shin_reach_quantile: None,
             clip_smoothing_s: 0.0,
             keypoint_smoothing_s: 0.0,
             refit_anchor: None,
@@ -539,6 +548,11 @@ impl Params {
             && !(q > 0.0 && q <= 1.0)
         {
             return bad("thigh_reach_quantile", "must be above 0 and at most 1");
+        }
+        if let Some(q) = self.shin_reach_quantile
+            && !(q > 0.0 && q <= 1.0)
+        {
+            return bad("shin_reach_quantile", "must be above 0 and at most 1");
         }
         if let Some(prior) = &self.proportion_prior
             && !prior.iter().all(|p| p.is_finite() && *p > 0.0)

@@ -77,8 +77,7 @@ fn the_batch_helper_equals_one_by_one() {
     let batch = lift_sequences(&camera(), &lengths, &params, &sequences, synthetic::FPS).unwrap();
     let mut reached = 0;
     for (seq, (out, got)) in sequences.iter().zip(&batch) {
-        let want =
-            pipeline::reach_thighs(&camera(), &lengths, &params, seq, synthetic::FPS).unwrap();
+        let want = pipeline::reach_legs(&camera(), &lengths, &params, seq, synthetic::FPS).unwrap();
         assert_eq!(&want, got);
         reached += usize::from(thighs().iter().all(|&t| got[t] > lengths[t]));
         let one = lift_clip(&camera(), &want, &params, seq, synthetic::FPS, &|| {}).unwrap();
@@ -420,6 +419,45 @@ fn thighs() -> [usize; 2] {
     [Joint::LeftKnee, Joint::RightKnee].map(|j| j.bone().unwrap().index())
 }
 
+/// `bones` scaled to `short` and to `long` of the truth, the synthetic walk's
+/// legs reached with `params`: the short ones come back longer by more than
+/// 2 % of the truth and under `ceiling` of it, the long ones unchanged (never
+/// shortened), and no other bone moves.
+fn reaches(
+    bones: [usize; 2],
+    params: &Params,
+    short: f64,
+    long: f64,
+    ceiling: f64,
+) -> Result<(), proptest::test_runner::TestCaseError> {
+    let (_, inputs) = frames(300);
+    for (k, want) in [(short, None), (long, Some(long))] {
+        let mut lengths = synthetic::LENGTHS_M;
+        for b in bones {
+            lengths[b] *= k;
+        }
+        let got =
+            pipeline::reach_legs(&camera(), &lengths, params, &inputs, synthetic::FPS).unwrap();
+        for i in (0..lengths.len()).filter(|i| !bones.contains(i)) {
+            proptest::prop_assert_eq!(got[i], lengths[i]);
+        }
+        for b in bones {
+            let ratio = got[b] / synthetic::LENGTHS_M[b];
+            match want {
+                None => proptest::prop_assert!(
+                    ratio > short + 0.02 && ratio < ceiling,
+                    "bone {b} at {short:.3} of its length came back at {ratio:.3}"
+                ),
+                Some(long) => proptest::prop_assert!(
+                    (ratio - long).abs() < 1e-12,
+                    "bone {b} at {long:.3} of its length came back at {ratio:.3}"
+                ),
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig {
         cases: 6,
@@ -427,70 +465,73 @@ proptest::proptest! {
         ..proptest::prelude::ProptestConfig::default()
     })]
 
-    /// Thighs too short for the clip come back longer, thighs long enough are
-    /// left alone, and no other bone moves.
+    /// Thighs too short for the clip come back longer, by what the clip's
+    /// depth track leaves the knee short of its ray (on this walk 3 % of the
+    /// truth, at any shortfall from 5 to 25 %: the track already puts the
+    /// person where the bones about reach), never past the truth.
     #[test]
     fn the_thighs_reach_their_knees(short in 0.75f64..0.95, long in 1.0f64..1.3) {
-        let (_, inputs) = frames(300);
-        let params = Params::default();
-        for (k, want) in [(short, None), (long, Some(long))] {
-            let mut lengths = synthetic::LENGTHS_M;
-            for t in thighs() {
-                lengths[t] *= k;
-            }
-            let got = pipeline::reach_thighs(&camera(), &lengths, &params, &inputs, synthetic::FPS)
-                .unwrap();
-            for i in 0..lengths.len() {
-                if !thighs().contains(&i) {
-                    proptest::prop_assert_eq!(got[i], lengths[i]);
-                }
-            }
-            for t in thighs() {
-                let ratio = got[t] / synthetic::LENGTHS_M[t];
-                match want {
-                    // Raised, by what the clip's depth track leaves the knee
-                    // short of its ray (on this walk 3 % of the truth, at any
-                    // shortfall from 5 to 25 %: the track already puts the
-                    // person where the bones about reach), never past the truth.
-                    None => proptest::prop_assert!(
-                        ratio > short + 0.02 && ratio < 1.0,
-                        "thigh at {short:.3} of its length came back at {ratio:.3}"
-                    ),
-                    // Long enough: unchanged, never shortened.
-                    Some(long) => proptest::prop_assert!(
-                        (ratio - long).abs() < 1e-12,
-                        "thigh at {long:.3} of its length came back at {ratio:.3}"
-                    ),
-                }
-            }
-        }
+        let params = Params { shin_reach_quantile: None, ..Params::default() };
+        reaches(thighs(), &params, short, long, 1.0)?;
+    }
+
+    /// Shins too short come back most of the way to the truth (on this walk
+    /// 0.75 -> 0.91, 0.81 -> 0.96, 0.91 -> 1.006 of it): the 0.9 quantile of
+    /// the gaps is a little short of the largest, and a knee the first pass
+    /// placed off its depth can widen a gap past the bone, by under a percent.
+    #[test]
+    fn the_shins_reach_their_ankles(short in 0.75f64..0.95, long in 1.0f64..1.3) {
+        let params = Params { thigh_reach_quantile: None, ..Params::default() };
+        reaches(shins(), &params, short, long, 1.01)?;
     }
 }
 
+/// The shin bones' indices.
+fn shins() -> [usize; 2] {
+    [Joint::LeftAnkle, Joint::RightAnkle].map(|j| j.bone().unwrap().index())
+}
+
 #[test]
-fn the_thighs_stay_without_the_rule_or_without_knees() {
+fn the_legs_stay_without_the_rules_or_without_knees() {
     let (_, inputs) = frames(100);
     let mut lengths = synthetic::LENGTHS_M;
     for t in thighs() {
         lengths[t] *= 0.8;
     }
-    let off = Params { thigh_reach_quantile: None, ..Params::default() };
-    let got = pipeline::reach_thighs(&camera(), &lengths, &off, &inputs, synthetic::FPS).unwrap();
+    for s in shins() {
+        lengths[s] *= 0.8;
+    }
+    let off = Params { thigh_reach_quantile: None, shin_reach_quantile: None, ..Params::default() };
+    let got = pipeline::reach_legs(&camera(), &lengths, &off, &inputs, synthetic::FPS).unwrap();
     assert_eq!(got, lengths);
-    assert_eq!(Params::paper().thigh_reach_quantile, None);
-    assert_eq!(Params::streaming().thigh_reach_quantile, None);
-    // Knees in fewer than MIN_REACH_FRAMES frames: nothing to measure.
+    for p in [Params::paper(), Params::streaming()] {
+        assert_eq!((p.thigh_reach_quantile, p.shin_reach_quantile), (None, None));
+    }
+    // Knees in fewer than MIN_REACH_FRAMES frames: nothing to measure, for
+    // the thighs nor the shins, whose gaps start on the knee's ray.
     let mut kneeless = inputs.clone();
     for f in &mut kneeless[pipeline::MIN_REACH_FRAMES - 1..] {
         f.joints[Joint::LeftKnee.index()] = None;
     }
     let got =
-        pipeline::reach_thighs(&camera(), &lengths, &Params::default(), &kneeless, synthetic::FPS)
+        pipeline::reach_legs(&camera(), &lengths, &Params::default(), &kneeless, synthetic::FPS)
             .unwrap();
     assert_eq!(got, lengths);
+    // Without ankles, the thighs are still raised and the shins are not.
+    let mut ankleless = inputs.clone();
+    for f in &mut ankleless {
+        f.joints[Joint::RightAnkle.index()] = None;
+    }
+    let got =
+        pipeline::reach_legs(&camera(), &lengths, &Params::default(), &ankleless, synthetic::FPS)
+            .unwrap();
+    assert!(thighs().iter().all(|&t| got[t] > lengths[t]), "{got:?}");
+    assert!(shins().iter().all(|&s| got[s] == lengths[s]), "{got:?}");
     // A quantile outside (0, 1] is refused by the lifter's parameter check.
     for q in [0.0, 1.5, f64::NAN] {
         let bad = Params { thigh_reach_quantile: Some(q), ..Params::default() };
+        assert!(bad.validate().is_err(), "quantile {q} accepted");
+        let bad = Params { shin_reach_quantile: Some(q), ..Params::default() };
         assert!(bad.validate().is_err(), "quantile {q} accepted");
     }
 }
