@@ -168,8 +168,7 @@ pub fn reach_legs(
         }
     }
     let mut reached = *lengths_m;
-    let knees = [Joint::LeftKnee, Joint::RightKnee];
-    let ankles = [Joint::LeftAnkle, Joint::RightAnkle];
+    let (knees, ankles) = (sides.map(|s| s.1), sides.map(|s| s.2));
     for (q, ratios, children) in [(thighs_q, thighs, knees), (shins_q, shins, ankles)] {
         let Some(q) = q else { continue };
         if ratios.iter().any(|r| r.len() < MIN_REACH_FRAMES) {
