@@ -78,6 +78,24 @@ pub struct Params {
     /// about 15 rejected steps per frame against 5 accepted
     /// (docs/benchmarks.md).
     pub rejection_lambda: Option<f64>,
+    /// LM: after a rejected step `delta`, `lambda` rises at least to this
+    /// multiple of the model's curvature along it,
+    /// `mu = delta^T H delta / delta^T delta` (from the solve itself:
+    /// `(-g^T delta) / |delta|^2 - lambda`). 0 (the default) leaves it to
+    /// Nielsen's rule alone, as g2o.
+    ///
+    /// While `lambda` is far below the curvature of the step's directions,
+    /// the damped step hardly changes with it: Nielsen's doubling from a small
+    /// `lambda` tries the same rejected step again and again before it begins
+    /// to shorten (on the pose lifter's detections, runs of seven rejected
+    /// steps in a row, each a factorization and a cost, with the step's length
+    /// unchanged to three digits through the first four). With `k` here, the
+    /// next try is shorter along `delta` at once, by about `1 / (1 + k)`.
+    /// For small problems whose rejections come from stiff terms (the pose
+    /// lifter's frames, `k = 0.3`); a pose graph's soft long chains converge
+    /// far more slowly with it from a poor start, so leave it 0 there
+    /// (docs/graphopt.md has both measurements).
+    pub rejection_curvature: f64,
     /// LM and dogleg: give up after this many consecutive rejected steps.
     /// Default: `10`.
     pub max_rejections: usize,
@@ -109,6 +127,7 @@ impl Default for Params {
             gradient_tol: 1e-12,
             tau: 1e-10,
             rejection_lambda: None,
+            rejection_curvature: 0.0,
             max_rejections: 10,
             trust_radius: None,
             linear_solver: LinearSolver::Auto,
@@ -123,6 +142,21 @@ fn raised(lambda: f64, nu: f64, params: &Params) -> (f64, f64) {
     let raised = lambda * nu;
     let floor = params.rejection_lambda.filter(|l| l.is_finite()).unwrap_or(0.0);
     (raised.max(floor), nu * 2.0)
+}
+
+/// [`Params::rejection_curvature`] times the curvature of the model along a
+/// `step` solved from `(H + lambda I) step = -gradient`: `step^T H step /
+/// |step|^2`, which is `(-gradient^T step) / |step|^2 - lambda`; 0 when it is
+/// not a positive finite number.
+pub(crate) fn curvature_floor(step: &[f64], gradient: &[f64], lambda: f64, params: &Params) -> f64 {
+    let k = params.rejection_curvature;
+    if !(k > 0.0 && k.is_finite()) {
+        return 0.0;
+    }
+    let (gd, dd) =
+        step.iter().zip(gradient).fold((0.0, 0.0), |(gd, dd), (d, g)| (gd + d * g, dd + d * d));
+    let mu = -gd / dd - lambda;
+    if mu.is_finite() && mu > 0.0 { k * mu } else { 0.0 }
 }
 
 /// Why the optimizer stopped.
@@ -546,7 +580,9 @@ impl Workspace {
                 self.restore(graph);
                 report.rejected_steps += 1;
                 rejections += 1;
+                let floor = curvature_floor(&self.step, &self.gradient, lambda, params);
                 (lambda, nu) = raised(lambda, nu, params);
+                lambda = lambda.max(floor);
             }
             if accepted {
                 report.iterations = iteration;

@@ -1,4 +1,5 @@
-//! Unit tests of crate internals: the fill-reducing ordering and the bounded trial cost.
+//! Unit tests of crate internals: the fill-reducing ordering, the bounded trial
+//! cost and the damping after a rejected step.
 
 use crate::edges::EdgeSe2;
 use crate::linear::Backend;
@@ -93,5 +94,60 @@ proptest::proptest! {
                 proptest::prop_assert_eq!(bounded, Some((chi2, cost)));
             }
         }
+    }
+}
+
+proptest::proptest! {
+    /// `curvature_floor` is `k` times `step^T H step / |step|^2` for the step
+    /// solved at `lambda`: checked on diagonal systems, where that is known
+    /// in closed form.
+    #[test]
+    fn the_curvature_floor_is_the_curvature_along_the_step(
+        h in proptest::collection::vec(1e-3f64..1e3, 1..8),
+        seed in 0u64..1000,
+        lambda_exp in -10.0f64..3.0,
+        k in 0.0f64..3.0,
+    ) {
+        let mut rng = crate::testing::Rng::new(seed);
+        let gradient: Vec<f64> = h.iter().map(|_| rng.normal() + 0.1).collect();
+        let lambda = 10f64.powf(lambda_exp);
+        let step: Vec<f64> = h.iter().zip(&gradient).map(|(h, g)| -g / (h + lambda)).collect();
+        let params = crate::Params { rejection_curvature: k, ..crate::Params::default() };
+        let floor = crate::optimize::curvature_floor(&step, &gradient, lambda, &params);
+        let (dhd, dd) = step.iter().zip(&h).fold((0.0, 0.0), |(a, b), (d, h)| (a + d * h * d, b + d * d));
+        let expected = k * dhd / dd;
+        proptest::prop_assert!((floor - expected).abs() <= 1e-9 * expected.max(1.0), "{floor} against {expected}");
+    }
+}
+
+/// On frame-sized problems (`testing::point_tree`, with and without a Cauchy
+/// kernel), a rejected step's next try shortened by its curvature spares
+/// most rejected steps, costs no more iterations, and ends at a lower cost
+/// about as often as at a higher one (the problems have mirror minima along
+/// the rays, so the two rules need not end at the same one).
+#[test]
+fn a_rejected_step_shortened_by_its_curvature_spares_rejections() {
+    use crate::kernel::Kernel;
+    for kernel in [None, Some(Kernel::Cauchy { delta: 0.01 })] {
+        let (mut rejected, mut iterations, mut higher, mut lower) = ([0; 2], [0; 2], 0, 0);
+        for seed in 0..64 {
+            let mut cost = [0.0; 2];
+            for (i, k) in [0.0, 0.3].into_iter().enumerate() {
+                let mut s = crate::testing::point_tree(15, 0.2, seed);
+                for e in 0..s.graph.edge_count() {
+                    s.graph.set_kernel(crate::EdgeId::from_index(e), kernel);
+                }
+                let p = crate::Params { rejection_curvature: k, ..crate::Params::default() };
+                let r = crate::optimize(&mut s.graph, &p).unwrap();
+                cost[i] = r.final_cost;
+                rejected[i] += r.rejected_steps;
+                iterations[i] += r.iterations;
+            }
+            higher += usize::from(cost[1] > cost[0] * (1.0 + 1e-3));
+            lower += usize::from(cost[1] < cost[0] * (1.0 - 1e-3));
+        }
+        assert!(rejected[1] * 10 < rejected[0] * 6, "{kernel:?}: rejected steps {rejected:?}");
+        assert!(iterations[1] * 10 <= iterations[0] * 11, "{kernel:?}: iterations {iterations:?}");
+        assert!(higher <= lower + 8, "{kernel:?}: higher cost in {higher}, lower in {lower}");
     }
 }
