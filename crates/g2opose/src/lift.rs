@@ -560,7 +560,6 @@ pub(crate) fn lift(
     let (scale, k, floor) = choose_scale(
         &out,
         &frames,
-        &proportions,
         &lengths,
         params,
         (options.height_m, options.mounting),
@@ -618,7 +617,6 @@ pub(crate) fn lift(
 pub(crate) fn choose_scale(
     out: &[pipeline::Frame],
     frames: &[Pose2],
-    proportions: &[f64; NUM_BONES],
     lengths: &[f64; NUM_BONES],
     params: &Params,
     (height_m, mounting): (Option<f64>, Option<Mounting>),
@@ -628,7 +626,9 @@ pub(crate) fn choose_scale(
 ) -> (Scale, f64, Option<FloorInfo>) {
     let (scale, k) = match height_m {
         Some(h) => {
-            let target = lengths_for_height(proportions, h);
+            // From the lengths the poses have, the legs' reach included, so
+            // that those lengths are a person `h` tall.
+            let target = lengths_for_height(lengths, h);
             (Scale { kind: "height".into(), value: h }, target[0] / lengths[0])
         }
         None => (Scale { kind: "supposed_depth".into(), value: params.supposed_depth_m }, 1.0),

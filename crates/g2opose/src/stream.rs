@@ -143,7 +143,6 @@ pub(crate) fn run(
             let (scale, k, floor) = lift::choose_scale(
                 &lifted,
                 &frames,
-                &proportions,
                 &lengths,
                 &o.params,
                 (o.height_m, o.mounting),

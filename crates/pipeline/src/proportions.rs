@@ -286,7 +286,8 @@ pub fn bone_lengths(proportions: &[f64; NUM_BONES], spine_m: f64) -> [f64; NUM_B
 /// Bone lengths for a person of known standing height, from proportions: the
 /// height is taken as `1.1 (shin + thigh + spine + neck-head)`, the chain from
 /// ankle to the model's Head plus about a tenth for the feet and the crown.
-/// An approximation for users who know the height and nothing else.
+/// An approximation for users who know the height and nothing else. Only the
+/// ratios count, so `proportions` may be bone lengths at any scale.
 pub fn lengths_for_height(proportions: &[f64; NUM_BONES], height_m: f64) -> [f64; NUM_BONES] {
     let chain = proportions[Joint::LeftAnkle.index() - 1]
         + proportions[Joint::LeftKnee.index() - 1]
