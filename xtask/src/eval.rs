@@ -487,6 +487,8 @@ pub(crate) struct Scores {
     pub(crate) smooth_seconds: f64,
     /// LM iterations summed over the solved frames: legs, upper body.
     pub(crate) iterations: [usize; 2],
+    /// LM steps rejected, summed over the solved frames: legs, upper body.
+    pub(crate) rejected: [usize; 2],
     /// Head corrections made (`corrections.head_front`).
     pub(crate) head_flips: usize,
     /// Eq. 37 over the kept frames with each frame scaled by its own lifted
@@ -542,6 +544,12 @@ impl Scores {
     pub(crate) fn iterations_per_frame(&self) -> [f64; 2] {
         let solved = self.reprojection_px.len().max(1) as f64;
         self.iterations.map(|i| i as f64 / solved)
+    }
+
+    /// Mean LM steps rejected per solved frame: legs, upper body.
+    pub(crate) fn rejected_per_frame(&self) -> [f64; 2] {
+        let solved = self.reprojection_px.len().max(1) as f64;
+        self.rejected.map(|i| i as f64 / solved)
     }
 
     /// Per joint, the mean signed and mean absolute depth error over the kept
@@ -1025,6 +1033,8 @@ fn score_view(
         if d.solved {
             sc.iterations[0] += d.legs.iterations;
             sc.iterations[1] += d.upper.iterations;
+            sc.rejected[0] += d.legs.rejected_steps;
+            sc.rejected[1] += d.upper.rejected_steps;
         }
         if d.solved && f.pose.is_some() {
             sc.reprojection_px.push(d.reprojection_px as f32);
@@ -1118,7 +1128,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 22] = [
+    let beyond: [(&'static str, TakeFromBase); 23] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1145,6 +1155,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+refit", |p, b| p.refit_anchor = b.refit_anchor),
         ("+tolerance", |p, b| p.solver_rel_tol = b.solver_rel_tol),
         ("+shins", |p, b| p.shin_reach_quantile = b.shin_reach_quantile),
+        ("+shorter", |p, b| p.solver_rejection_curvature = b.solver_rejection_curvature),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1400,6 +1411,7 @@ mod tests {
                 "+refit",
                 "+tolerance",
                 "+shins",
+                "+shorter",
             ]
         );
         // The paper's steps end at the paper's mode.

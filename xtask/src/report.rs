@@ -156,9 +156,10 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         .collect();
     let _ = writeln!(out, "Per joint (mm, kept frames): {}.\n", joints.join(", "));
     let [legs, upper] = m.iterations_per_frame();
+    let [legs_rejected, upper_rejected] = m.rejected_per_frame();
     let _ = writeln!(
         out,
-        "LM iterations per solved frame: legs {legs:.2}, upper body {upper:.2}. Whole-clip smoothing and refit: {:.0} frames per second (one thread; off when 0).\n",
+        "LM iterations per solved frame: legs {legs:.2}, upper body {upper:.2}; steps rejected: legs {legs_rejected:.2}, upper body {upper_rejected:.2}. Whole-clip smoothing and refit: {:.0} frames per second (one thread; off when 0).\n",
         if m.smooth_seconds > 0.0 { m.lifted_frames as f64 / m.smooth_seconds } else { 0.0 }
     );
     let subjects: Vec<String> =
@@ -330,6 +331,7 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "mpjpe_per_subject_mm": by_subject(&m.per_subject_kept()),
         "mpjpe_own_depth_mm": m.own_depth_average(),
         "lm_iterations_per_frame": { "legs": m.iterations_per_frame()[0], "upper": m.iterations_per_frame()[1] },
+        "lm_rejected_per_frame": { "legs": m.rejected_per_frame()[0], "upper": m.rejected_per_frame()[1] },
         "depth_error_mm": Value::Object(Joint::ALL[1..].iter().map(|j| {
             let (signed, absolute) = m.depth_errors()[j.index()];
             (j.name().to_string(), json!({ "signed": signed, "absolute": absolute }))

@@ -327,6 +327,7 @@ impl Lifter {
             // the step a solve stops at is not linearized only to check them:
             // a third of the linearizations on clean 2D (docs/benchmarks.md).
             check_final_jacobians: false,
+            rejection_curvature: params.solver_rejection_curvature,
             ..graphopt::Params::default()
         };
         let depth_m = params.supposed_depth_m;
@@ -1093,27 +1094,42 @@ mod tests {
     }
 
     /// `solver_warm_damping` spares rejected LM steps on the synthetic walk
-    /// (1 145 cold, 749 warm), and the walk is lifted as well: its mean
-    /// root-relative joint error is 55.6 mm both ways. The poses are not the
+    /// (1 322 cold, 666 warm, with Nielsen's rule alone after a rejection),
+    /// and the walk is lifted about as well: its mean root-relative joint
+    /// error is 46.9 mm cold and 47.7 warm. The poses are not the
     /// same: the damping decides where a solve that starts near the meeting
     /// point of a bone's two depth solutions ends up.
     #[test]
     fn warm_damping_spares_rejected_steps() {
-        let (r_cold, e_cold) =
-            walk_lifted(Params { solver_warm_damping: None, ..Params::default() });
-        let (r_warm, e_warm) =
-            walk_lifted(Params { solver_warm_damping: Some(0.25), ..Params::default() });
+        // Nielsen's rule alone after a rejection, as when this was measured.
+        let nielsen = Params { solver_rejection_curvature: 0.0, ..Params::default() };
+        let (r_cold, e_cold) = walk_lifted(Params { solver_warm_damping: None, ..nielsen.clone() });
+        let (r_warm, e_warm) = walk_lifted(Params { solver_warm_damping: Some(0.25), ..nielsen });
         assert!(r_warm * 5 < r_cold * 4, "rejected steps: {r_cold} cold, {r_warm} warm");
         assert!(e_warm < 1.05 * e_cold, "error: {e_cold} m cold, {e_warm} m warm");
     }
 
+    /// `solver_rejection_curvature` spares rejected LM steps on the synthetic
+    /// walk (666 with Nielsen's rule alone, 305 with the default 0.3), and the
+    /// walk is lifted about as well (47.7 and 48.6 mm: the damping decides
+    /// which depth solution a solve near a meeting point ends on).
+    #[test]
+    fn rejection_curvature_spares_rejected_steps() {
+        let (r_off, e_off) =
+            walk_lifted(Params { solver_rejection_curvature: 0.0, ..Params::default() });
+        let (r_on, e_on) = walk_lifted(Params::default());
+        assert!(r_on * 2 < r_off, "rejected steps: {r_off} without, {r_on} with");
+        assert!(e_on < 1.03 * e_off, "error: {e_off} m without, {e_on} m with");
+    }
+
     /// `solver_bone_curvature` spares rejected LM steps on the synthetic walk
-    /// (749 without it, 379 with it), and the walk is lifted as well (55.6 mm
-    /// both ways).
+    /// (666 without it, 441 with it, with Nielsen's rule alone after a
+    /// rejection), and the walk is lifted as well (47.7 and 46.2 mm).
     #[test]
     fn bone_curvature_spares_rejected_steps() {
-        let (r_off, e_off) = walk_lifted(Params::default());
-        let (r_on, e_on) = walk_lifted(Params { solver_bone_curvature: true, ..Params::default() });
+        let nielsen = Params { solver_rejection_curvature: 0.0, ..Params::default() };
+        let (r_off, e_off) = walk_lifted(nielsen.clone());
+        let (r_on, e_on) = walk_lifted(Params { solver_bone_curvature: true, ..nielsen });
         assert!(r_on * 3 < r_off * 2, "rejected steps: {r_off} without, {r_on} with");
         assert!(e_on < 1.02 * e_off, "error: {e_off} m without, {e_on} m with");
     }

@@ -198,6 +198,16 @@ pub struct Params {
     /// subject by more than a millimetre on Human3.6M (docs/results.md). Off in
     /// [`Params::paper`].
     pub solver_warm_damping: Option<f64>,
+    /// After a rejected LM step, the damping rises at least to this multiple
+    /// of the curvature of the stage's model along that step (graphopt's
+    /// `Params::rejection_curvature`), so that the next try is shorter at
+    /// once. Nielsen's doubling alone, from a damping far below that
+    /// curvature, tried the same step up to six more times. 0 leaves it to
+    /// Nielsen's rule, as in [`Params::paper`]. Default: 0.3, with the
+    /// accuracy of 0 within the noise of where the solves end, and rejected
+    /// steps per frame on the detections 8.5 → 3.7 (docs/pipeline.md,
+    /// "Rejected steps shortened by their curvature").
+    pub solver_rejection_curvature: f64,
     /// The stages' solves see each stretched bone's curvature (constraints'
     /// `BoneLength::second_order`, Newton's term that Gauss–Newton drops), so
     /// that a joint held off its bone's sphere by its keypoint does not
@@ -391,6 +401,7 @@ impl Default for Params {
             max_iterations: 10,
             solver_rel_tol: 3e-2,
             solver_warm_damping: Some(0.25),
+            solver_rejection_curvature: 0.3,
             solver_bone_curvature: false,
             velocity_warm_start: 1.0,
             min_joints: 8,
@@ -489,6 +500,7 @@ impl Params {
         p.both_directions = false;
         p.depth_window_s = 0.0;
         p.solver_warm_damping = None;
+        p.solver_rejection_curvature = 0.0;
         p.solver_rel_tol = Self::PAPER_SOLVER_REL_TOL;
         p
     }
@@ -604,6 +616,10 @@ impl Params {
         }
         if self.solver_warm_damping.is_some_and(|f| !(f.is_finite() && f > 0.0)) {
             return bad("solver_warm_damping", "must be a positive number");
+        }
+        if !(self.solver_rejection_curvature.is_finite() && self.solver_rejection_curvature >= 0.0)
+        {
+            return bad("solver_rejection_curvature", "must be a non-negative number");
         }
         if self.max_iterations == 0 {
             return bad("max_iterations", "must be at least 1");

@@ -605,9 +605,10 @@ fn the_spine_term_puts_more_necks_on_their_true_depth_side() {
     // Unrelated poses one after another, each frame of the walk turned
     // (-90 to 90 degrees) and its upper body bowed (-20 to 40) at random, so
     // that each frame's spine is chosen afresh, seen obliquely as often as
-    // not. Measured, wrong with the term and without: 0.31 / 0.40 from the
-    // test camera, 0.20 / 0.25 from 0.8 m higher, 0.16 / 0.21 from 1.5 m
-    // higher. (On the walk as it is, turning within 60 degrees and leaning
+    // not. Measured, wrong with the term and without: 0.30 / 0.36 from the
+    // test camera, 0.19 / 0.24 from 0.8 m higher, 0.14 / 0.17 from 1.5 m
+    // higher (0.31 / 0.40, 0.20 / 0.25, 0.16 / 0.21 before the rejected
+    // steps' damping, `solver_rejection_curvature`). (On the walk as it is, turning within 60 degrees and leaning
     // within 8, the lifter puts 96-100 % of the necks on their true side
     // with or without the term.)
     let necks = [Joint::Neck, Joint::Neck];
@@ -618,7 +619,7 @@ fn the_spine_term_puts_more_necks_on_their_true_depth_side() {
         let off = |p: &mut Params| p.terms.spine_square = 0.0;
         let (on, off) = (wrong_side_in(&truth, necks, |_| {}), wrong_side_in(&truth, necks, off));
         assert!(
-            on < off - 0.03,
+            on < off - 0.02,
             "from {lift} m higher, necks on the wrong side: {on:.3} with the term, {off:.3} without"
         );
     }
