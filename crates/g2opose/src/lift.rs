@@ -680,3 +680,43 @@ fn lifted_camera_height(
     }
     Ok(height)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--height` scales the lengths the poses have: with thighs and shins
+    /// lengthened by the legs' reach (a few per cent, each side its own), the
+    /// scaled person is `h` tall by `lengths_for_height`'s measure, not
+    /// taller by the legs' gain, for any gains and heights.
+    #[test]
+    fn the_height_is_that_of_the_reached_lengths() {
+        let proportions = pipeline::default_proportions(HeadPoint::Face);
+        let legs = [Joint::LeftKnee, Joint::RightKnee, Joint::LeftAnkle, Joint::RightAnkle];
+        for (k, gain) in [1.0, 1.013, 1.051, 1.12].into_iter().enumerate() {
+            let mut lengths = bone_lengths(&proportions, 0.5);
+            for (i, j) in legs.iter().enumerate() {
+                lengths[j.index() - 1] *= gain + 0.01 * i as f64;
+            }
+            let h = 1.5 + 0.1 * k as f64;
+            let (scale, s, floor) = choose_scale(
+                &[],
+                &[],
+                &lengths,
+                &Params::default(),
+                (Some(h), None),
+                false,
+                "",
+                &mut |n| panic!("no note expected: {n}"),
+            );
+            assert_eq!((scale.kind.as_str(), scale.value, floor.is_none()), ("height", h, true));
+            let bone = |j: Joint| s * lengths[j.index() - 1];
+            let height = 1.1
+                * (bone(Joint::LeftAnkle)
+                    + bone(Joint::LeftKnee)
+                    + s * lengths[0]
+                    + bone(Joint::Head));
+            assert!((height - h).abs() < 1e-12, "gain {gain}: {height} m for {h}");
+        }
+    }
+}
