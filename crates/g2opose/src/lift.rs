@@ -405,21 +405,20 @@ pub(crate) fn step1(
 }
 
 /// Each bone's gain, reached over unreached, from `pipeline::reach_legs` on
-/// this clip of `person` as [`lift`] would lift it (1 for every bone of
-/// stills, which are not reached). Several views of one person take each
+/// one `clip` of `input`, prepared as [`lift`] prepares it (1 for every bone
+/// of stills, which are not reached). Several views of one person take each
 /// bone's largest gain over the views, so that its bones reach every view's
 /// rays and every view keeps the same proportions.
 pub(crate) fn reach_gains(
     input: &Input,
-    person: &[Pose2],
     camera: &Camera,
     options: &Options,
+    clip: &Prepared,
 ) -> Result<[f64; NUM_BONES], Error> {
     if input.stills {
         return Ok([1.0; NUM_BONES]);
     }
     let pinhole = camera.without_distortion();
-    let clip = Prepared::new(input, person, camera, options, &mut Vec::new())?;
     let reached =
         pipeline::reach_legs(&pinhole, &clip.lengths, &options.params, &clip.frames, clip.fps)
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))?;
@@ -427,7 +426,7 @@ pub(crate) fn reach_gains(
 }
 
 /// One person's 2D as [`lift`] lifts it, and Step 1 on it.
-struct Prepared {
+pub(crate) struct Prepared {
     /// Undistorted, and smoothed where they jitter ([`prepare`]).
     frames: Vec<Pose2>,
     fps: f64,
@@ -441,20 +440,31 @@ struct Prepared {
 }
 
 impl Prepared {
-    fn new(
+    /// [`prepare`] and Step 1 on `person`.
+    pub(crate) fn new(
         input: &Input,
         person: &[Pose2],
         camera: &Camera,
         options: &Options,
         notes: &mut Vec<String>,
     ) -> Result<Self, Error> {
-        let params = &options.params;
-        let (frames, fps, noise_px) = prepare(input, person, camera, params, notes);
+        let prepared = prepare(input, person, camera, &options.params, notes);
+        Self::with_step1(input, prepared, camera, options, notes)
+    }
+
+    /// Step 1 on what [`prepare`] gave.
+    pub(crate) fn with_step1(
+        input: &Input,
+        (frames, fps, noise_px): (Vec<Pose2>, f64, Option<f64>),
+        camera: &Camera,
+        options: &Options,
+        notes: &mut Vec<String>,
+    ) -> Result<Self, Error> {
         let (proportions, spine) = step1(
             &input.path,
             &frames,
             &camera.without_distortion(),
-            params,
+            &options.params,
             input.stills,
             options.proportions,
             &mut |n| notes.push(n),
@@ -477,10 +487,23 @@ pub(crate) fn lift(
     options: &Options,
     notes: &mut Vec<String>,
 ) -> Result<Lifted, Error> {
+    let prepared = Prepared::new(input, person, camera, options, notes)?;
+    lift_prepared(input, person, camera, options, prepared, notes)
+}
+
+/// [`lift`] from its [`Prepared`] 2D and Step 1, so that several views of a
+/// person prepare each view once for their shared reach and its lift.
+pub(crate) fn lift_prepared(
+    input: &Input,
+    person: &[Pose2],
+    camera: &Camera,
+    options: &Options,
+    prepared: Prepared,
+    notes: &mut Vec<String>,
+) -> Result<Lifted, Error> {
     let pinhole = camera.without_distortion();
     let params = &options.params;
-    let Prepared { frames, fps, noise_px, proportions, spine, mut lengths } =
-        Prepared::new(input, person, camera, options, notes)?;
+    let Prepared { frames, fps, noise_px, proportions, spine, mut lengths } = prepared;
     let new_lifter = |lengths| {
         Lifter::new(pinhole, lengths, params.clone())
             .map_err(|e| Error::input(&input.path, format!("lifting: {e}")))

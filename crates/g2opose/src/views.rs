@@ -237,13 +237,14 @@ pub(crate) fn run(
             .enumerate()
             .filter_map(|(v, ts)| ts.iter().find(|t| t.id == id).map(|t| (v, t)))
             .collect();
-        // As each view is lifted (its notes come with its lift).
-        let undistorted: Vec<Vec<Pose2>> = seen
+        // As each view is lifted, once (its notes come with its lift).
+        let mut notes: Vec<Vec<String>> = vec![Vec::new(); seen.len()];
+        let prepared: Vec<_> = seen
             .iter()
-            .map(|(v, t)| {
-                lift::prepare(&inputs[*v], &t.frames, &views[*v].camera, &params, &mut Vec::new()).0
-            })
+            .zip(&mut notes)
+            .map(|((v, t), n)| lift::prepare(&inputs[*v], &t.frames, &views[*v].camera, &params, n))
             .collect();
+        let undistorted: Vec<&[Pose2]> = prepared.iter().map(|p| p.0.as_slice()).collect();
         let proportions: Option<[f64; NUM_BONES]> =
             pipeline::recover_proportions(&[undistorted.as_slice()], &params).ok();
         let mut options = lift::Options {
@@ -254,18 +255,27 @@ pub(crate) fn run(
             proportions,
             reach_gains: None,
         };
+        // Step 1 of each view with the shared proportions.
+        let prepared = seen
+            .iter()
+            .zip(prepared)
+            .zip(&mut notes)
+            .map(|(((v, _), p), n)| {
+                lift::Prepared::with_step1(&inputs[*v], p, &views[*v].camera, &options, n)
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
         // The legs' reach over every view: each bone the longest any view asks for.
         let mut gains = [1.0f64; NUM_BONES];
-        for (v, t) in &seen {
-            let g = lift::reach_gains(&inputs[*v], &t.frames, &views[*v].camera, &options)?;
+        for ((v, _), p) in seen.iter().zip(&prepared) {
+            let g = lift::reach_gains(&inputs[*v], &views[*v].camera, &options, p)?;
             for (a, b) in gains.iter_mut().zip(g) {
                 *a = a.max(b);
             }
         }
         options.reach_gains = Some(gains);
-        for (v, t) in &seen {
-            let mut notes = Vec::new();
-            let l = lift::lift(&inputs[*v], &t.frames, &views[*v].camera, &options, &mut notes)?;
+        for (((v, t), p), mut notes) in seen.iter().zip(prepared).zip(notes) {
+            let camera = &views[*v].camera;
+            let l = lift::lift_prepared(&inputs[*v], &t.frames, camera, &options, p, &mut notes)?;
             for n in &notes {
                 note(a.quiet, &format!("view {}, person {id}: {n}", views[*v].name));
             }
