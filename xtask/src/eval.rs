@@ -542,14 +542,18 @@ impl Scores {
 
     /// Mean LM iterations per solved frame: legs, upper body.
     pub(crate) fn iterations_per_frame(&self) -> [f64; 2] {
-        let solved = self.reprojection_px.len().max(1) as f64;
-        self.iterations.map(|i| i as f64 / solved)
+        self.per_solved_frame(self.iterations)
     }
 
     /// Mean LM steps rejected per solved frame: legs, upper body.
     pub(crate) fn rejected_per_frame(&self) -> [f64; 2] {
+        self.per_solved_frame(self.rejected)
+    }
+
+    /// `counts` summed over the solved frames, per solved frame.
+    fn per_solved_frame(&self, counts: [usize; 2]) -> [f64; 2] {
         let solved = self.reprojection_px.len().max(1) as f64;
-        self.rejected.map(|i| i as f64 / solved)
+        counts.map(|i| i as f64 / solved)
     }
 
     /// Per joint, the mean signed and mean absolute depth error over the kept
