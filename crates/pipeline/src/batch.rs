@@ -30,8 +30,9 @@ pub const AGREE_M: f64 = 0.01;
 /// [`Params::both_directions`] (and `interval` 1) a second time from the last
 /// frame to the first. With [`Params::depth_window_s`] each frame's Waist is
 /// held at its depth from [`crate::scene::depth_track`] (at the scale of
-/// `lengths_m`; at the supposed depth if the clip gives none), else at the
-/// supposed depth.
+/// `lengths_m`; at the supposed depth if the clip gives none), or with
+/// [`Params::causal`] from [`crate::scene::DepthFollower`], as a stream
+/// follows it; else at the supposed depth.
 ///
 /// Each frame then takes its legs (the Waist, hips, knees and ankles) from the
 /// pass whose leg solve ended at the lower cost, and its upper body from the
@@ -73,10 +74,19 @@ fn clip_depths(
     frames: &[Pose2],
     fps: f64,
 ) -> Option<Vec<f64>> {
-    if params.tracks_depth() {
-        crate::scene::depth_track(frames, camera, lengths_m, params, fps)
-    } else {
+    if !params.tracks_depth() {
         None
+    } else if params.causal {
+        // As a stream: its warm-up's depths as a clip's, then each frame's
+        // from the frames so far (the supposed depth before any has one).
+        let mut f = crate::scene::DepthFollower::new(camera, lengths_m, params, fps)?;
+        let d = params.supposed_depth_m;
+        let w = crate::scene::WARMUP_FRAMES.min(frames.len());
+        let mut out = f.warm_up(&frames[..w]).unwrap_or_else(|| vec![d; w]);
+        out.extend(frames[w..].iter().map(|frame| f.push(frame).unwrap_or(d)));
+        Some(out)
+    } else {
+        crate::scene::depth_track(frames, camera, lengths_m, params, fps)
     }
 }
 
@@ -117,7 +127,9 @@ fn pass(
 /// the knee with the thighs before their reach, so it may lie off its ray)
 /// to the ankle's ray. Bones are never shortened: a gap only bounds a bone
 /// from below. A bone pair with fewer than [`MIN_REACH_FRAMES`] solved frames
-/// that show both of its joints' keypoints keeps its lengths.
+/// that show both of its joints' keypoints keeps its lengths. With
+/// [`Params::causal`] only the first [`crate::scene::WARMUP_FRAMES`] count,
+/// as a stream has them before it lifts.
 ///
 /// # Errors
 ///
@@ -133,6 +145,10 @@ pub fn reach_legs(
     if thighs_q.is_none() && shins_q.is_none() {
         return Ok(*lengths_m);
     }
+    let frames = match params.causal {
+        true => &frames[..crate::scene::WARMUP_FRAMES.min(frames.len())],
+        false => frames,
+    };
     let once = Params {
         both_directions: false,
         thigh_reach_quantile: None,

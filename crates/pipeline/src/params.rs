@@ -175,6 +175,17 @@ pub struct Params {
     /// and each step tilts the bones. 0 is none. Chosen leaving subjects out
     /// (docs/pipeline.md). Default: 1.
     pub depth_smoothing_s: f64,
+    /// Lift a clip as a stream must, from the frames so far: each frame's
+    /// depth from that frame and the ones before it only
+    /// ([`crate::scene::DepthFollower`], after a warm-up of
+    /// [`crate::scene::WARMUP_FRAMES`] lifted as a clip), not from the window
+    /// either side (`depth_window_s`), and the legs' reach from the warm-up
+    /// alone ([`crate::reach_legs`]). `g2opose lift --to jsonl` does so
+    /// whatever this says; with it [`crate::lift_clip`] and
+    /// [`crate::reach_legs`] do too, so that `cargo xtask eval --mode
+    /// streaming` measures the stream. Default: off ([`Params::streaming`]:
+    /// on).
+    pub causal: bool,
     /// Term weights and switches.
     pub terms: Terms,
     /// Which corrections run.
@@ -393,6 +404,7 @@ impl Default for Params {
             depth_window_s: 1.0,
             depth_quantile: 1.0,
             depth_smoothing_s: 1.0,
+            causal: false,
             proportion_quantile: 0.8,
             proportion_view_max: true,
             spine_quantile: Some(0.9),
@@ -506,18 +518,16 @@ impl Params {
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// five whole-clip ones (the two smoothings, the backward pass, the depth
-    /// track and the thighs' reach), which need the frames after the one they
-    /// shape.
+    /// whole-clip ones (the two smoothings, the refit and the backward pass),
+    /// which need the frames after the one they shape; the depth track and
+    /// the legs' reach come from the frames so far ([`Params::causal`]).
     pub fn streaming() -> Self {
         Self {
-            thigh_reach_quantile: None,
-            shin_reach_quantile: None,
             clip_smoothing_s: 0.0,
             keypoint_smoothing_s: 0.0,
             refit_anchor: None,
             both_directions: false,
-            depth_window_s: 0.0,
+            causal: true,
             ..Self::default()
         }
     }

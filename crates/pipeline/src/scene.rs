@@ -821,16 +821,12 @@ pub fn depth_track(
     fps: f64,
 ) -> Option<Vec<f64>> {
     let d = params.supposed_depth_m;
-    // A frame that misses a joint leaves its bone unbound and its farthest
-    // depth too far: only frames that show every joint but the Head count,
-    // unless no frame does.
-    let full =
-        |f: &skeleton::Pose2| Joint::ALL.iter().all(|&j| j == Joint::Head || f.get(j).is_some());
-    let any_full = frames.iter().any(full);
+    // Only frames that show every joint but the Head count, unless no frame does.
+    let any_full = frames.iter().any(shows_body);
     let far: Vec<Option<f64>> = frames
         .iter()
         .map(|f| {
-            if any_full && !full(f) {
+            if any_full && !shows_body(f) {
                 return None;
             }
             farthest_depth(f, camera, lengths, 0.05 * d, 20.0 * d)
@@ -870,4 +866,136 @@ pub fn depth_track(
             })
             .collect(),
     )
+}
+
+/// The frames with a person that `g2opose lift --input - --to jsonl` holds
+/// for Step 1 before it lifts any (its `--warmup`), and that
+/// [`crate::lift_clip`] gives [`DepthFollower::warm_up`] with
+/// [`crate::Params::causal`], so that `cargo xtask eval --mode
+/// streaming` measures what a stream does.
+pub const WARMUP_FRAMES: usize = 50;
+
+/// Whether a frame shows every joint but the Head, the frames whose
+/// [`farthest_depth`] a depth track trusts: a frame that misses a joint leaves
+/// its bone unbound and reaches too far.
+fn shows_body(frame: &skeleton::Pose2) -> bool {
+    Joint::ALL.iter().all(|&j| j == Joint::Head || frame.get(j).is_some())
+}
+
+/// The streaming form of [`depth_track`], for a lifter that cannot look
+/// ahead (`g2opose lift --to jsonl`, `cargo xtask eval --mode streaming`):
+/// each frame's depth from that frame and the ones before it only. The
+/// `params.depth_quantile` of [`farthest_depth`] over the last
+/// `params.depth_window_s` seconds, then averaged over the last two standard
+/// deviations of a Gaussian of `params.depth_smoothing_s` (the half of
+/// [`depth_track`]'s window that has happened). A frame whose window has no
+/// depth keeps the depth before it. Only frames that show every joint but the
+/// Head count once one has been seen; the earlier ones count until then and
+/// leave the window when it does. Measured on Human3.6M against the streaming
+/// lifter held at the supposed depth, and against [`depth_track`]'s centred
+/// window, in docs/pipeline.md.
+///
+/// A stream holds its first frames before it lifts any (Step 1 needs them):
+/// [`DepthFollower::warm_up`] gives those frames the depths a clip of them
+/// would have, which spares the first frames a window of one frame (whose
+/// largest farthest depth lies nearer than a full window's, and under Eq. 37
+/// the first frame's depth sets the scale of all).
+///
+/// Buffers are sized once in [`DepthFollower::new`]; a push allocates nothing.
+#[derive(Debug)]
+pub struct DepthFollower {
+    camera: camera::Camera,
+    lengths: [f64; skeleton::NUM_BONES],
+    params: crate::Params,
+    fps: f64,
+    supposed_depth_m: f64,
+    quantile: f64,
+    /// Each frame's farthest depth in the window, newest last.
+    far: std::collections::VecDeque<Option<f64>>,
+    window: usize,
+    /// The track before its smoothing, newest last.
+    raw: std::collections::VecDeque<f64>,
+    weights: Vec<f64>,
+    scratch: Vec<f64>,
+    seen_body: bool,
+    last: Option<f64>,
+}
+
+impl DepthFollower {
+    /// A follower for frames at `fps` seen by `camera`, with bones `lengths`;
+    /// `None` when `params` holds the Waist at one depth
+    /// ([`crate::Params::tracks_depth`]) or `fps` is not positive.
+    pub fn new(
+        camera: &camera::Camera,
+        lengths: &[f64; skeleton::NUM_BONES],
+        params: &crate::Params,
+        fps: f64,
+    ) -> Option<Self> {
+        if !(params.tracks_depth() && fps.is_finite() && fps > 0.0) {
+            return None;
+        }
+        let window = (params.depth_window_s * fps).round().max(0.0) as usize + 1;
+        let weights = gaussian(fps, params.depth_smoothing_s).unwrap_or_else(|| vec![1.0]);
+        Some(Self {
+            camera: *camera,
+            lengths: *lengths,
+            params: params.clone(),
+            fps,
+            supposed_depth_m: params.supposed_depth_m,
+            quantile: params.depth_quantile,
+            far: std::collections::VecDeque::with_capacity(window),
+            window,
+            raw: std::collections::VecDeque::with_capacity(weights.len()),
+            scratch: Vec::with_capacity(window),
+            weights,
+            seen_body: false,
+            last: None,
+        })
+    }
+
+    /// Starts the follower on `frames`, held before any of them is lifted
+    /// (a stream's warm-up): each is pushed, and the depths returned for them
+    /// are [`depth_track`]'s over them all, as for a clip of those frames;
+    /// `None` where that clip has none.
+    pub fn warm_up(&mut self, frames: &[skeleton::Pose2]) -> Option<Vec<f64>> {
+        for f in frames {
+            self.push(f);
+        }
+        depth_track(frames, &self.camera, &self.lengths, &self.params, self.fps)
+    }
+
+    /// The depth at which to hold `frame`'s Waist, at the scale of the
+    /// lengths; `None` until some frame has given one.
+    pub fn push(&mut self, frame: &skeleton::Pose2) -> Option<f64> {
+        let body = shows_body(frame);
+        if body && !self.seen_body {
+            self.seen_body = true;
+            self.far.iter_mut().for_each(|f| *f = None);
+        }
+        let d = self.supposed_depth_m;
+        let far = (body || !self.seen_body)
+            .then(|| farthest_depth(frame, &self.camera, &self.lengths, 0.05 * d, 20.0 * d))
+            .flatten();
+        if self.far.len() == self.window {
+            self.far.pop_front();
+        }
+        self.far.push_back(far);
+        self.scratch.clear();
+        self.scratch.extend(self.far.iter().flatten().copied());
+        if let Some(z) = crate::proportions::quantile_of(&mut self.scratch, self.quantile) {
+            self.last = Some(z);
+        }
+        let z = self.last?;
+        if self.raw.len() == self.weights.len() {
+            self.raw.pop_front();
+        }
+        self.raw.push_back(z);
+        let (sum, total) = self
+            .raw
+            .iter()
+            .rev()
+            .zip(&self.weights)
+            .fold((0.0, 0.0), |(s, t), (z, w)| (s + w * z, t + w));
+        Some(sum / total)
+    }
 }

@@ -1,5 +1,5 @@
-//! The lifter, and the fixed-lag smoother after it, allocate nothing per frame
-//! in the steady state.
+//! The lifter, with the depth follower before it and the fixed-lag smoother
+//! after it, allocates nothing per frame in the steady state.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -45,8 +45,18 @@ static ALLOCATOR: Counting = Counting;
 fn steady_state_lifting_allocates_nothing() {
     let cam = camera();
     let inputs: Vec<_> = synthetic::motion(300, 5.0).iter().map(|t| project(&cam, t)).collect();
-    let mut lifter = Lifter::new(cam, synthetic::LENGTHS_M, Params::default()).unwrap();
+    let params = Params::streaming();
+    let mut lifter = Lifter::new(cam, synthetic::LENGTHS_M, params.clone()).unwrap();
+    let mut follower =
+        pipeline::scene::DepthFollower::new(&cam, &synthetic::LENGTHS_M, &params, synthetic::FPS)
+            .unwrap();
+    let mut follow = |lifter: &mut Lifter, f| {
+        if let Some(d) = follower.push(f) {
+            lifter.set_depth(d);
+        }
+    };
     for f in &inputs[..50] {
+        follow(&mut lifter, f);
         lifter.lift(f).unwrap();
     }
     let mut smoother = pipeline::scene::FixedLag::new(50.0, 0.2, 10, synthetic::LENGTHS_M);
@@ -54,6 +64,7 @@ fn steady_state_lifting_allocates_nothing() {
     ON.with(|c| c.set(true));
     let mut returned = 0;
     for f in &inputs[50..] {
+        follow(&mut lifter, f);
         let lifted = lifter.lift(f).unwrap();
         returned += usize::from(smoother.push(lifted).is_some());
     }

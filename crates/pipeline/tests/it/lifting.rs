@@ -506,9 +506,22 @@ fn the_legs_stay_without_the_rules_or_without_knees() {
     let off = Params { thigh_reach_quantile: None, shin_reach_quantile: None, ..Params::default() };
     let got = pipeline::reach_legs(&camera(), &lengths, &off, &inputs, synthetic::FPS).unwrap();
     assert_eq!(got, lengths);
-    for p in [Params::paper(), Params::streaming()] {
-        assert_eq!((p.thigh_reach_quantile, p.shin_reach_quantile), (None, None));
-    }
+    let paper = Params::paper();
+    assert_eq!((paper.thigh_reach_quantile, paper.shin_reach_quantile), (None, None));
+    // A stream measures the reach on its warm-up alone, as a clip of it.
+    let (_, long) = frames(pipeline::scene::WARMUP_FRAMES + 60);
+    let stream = Params::streaming();
+    assert!(stream.causal && stream.thigh_reach_quantile.is_some());
+    let warm_up = &long[..pipeline::scene::WARMUP_FRAMES];
+    let as_clip = Params { causal: false, ..stream.clone() };
+    assert_eq!(
+        pipeline::reach_legs(&camera(), &lengths, &stream, &long, synthetic::FPS).unwrap(),
+        pipeline::reach_legs(&camera(), &lengths, &as_clip, warm_up, synthetic::FPS).unwrap()
+    );
+    assert_ne!(
+        pipeline::reach_legs(&camera(), &lengths, &as_clip, &long, synthetic::FPS).unwrap(),
+        pipeline::reach_legs(&camera(), &lengths, &as_clip, warm_up, synthetic::FPS).unwrap()
+    );
     // Knees in fewer than MIN_REACH_FRAMES frames: nothing to measure, for
     // the thighs nor the shins, whose gaps start on the knee's ray.
     let mut kneeless = inputs.clone();

@@ -6,8 +6,8 @@ use camera::dual_point;
 use constraints::Side;
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
 use pipeline::scene::{
-    ANKLE_HEIGHT_SPINE, Floor, LegChoice, MIN_FLOOR_FRAMES, choose_legs, deeper_leaf, depth_track,
-    farthest_depth, leg_candidates, mounting_up, torso_up,
+    ANKLE_HEIGHT_SPINE, DepthFollower, Floor, LegChoice, MIN_FLOOR_FRAMES, choose_legs,
+    deeper_leaf, depth_track, farthest_depth, leg_candidates, mounting_up, torso_up,
 };
 use pipeline::{Params, recover_proportions, synthetic};
 use proptest::prelude::*;
@@ -551,16 +551,7 @@ fn the_farthest_depth_is_where_a_bone_lies_square_to_its_ray() {
 fn the_depth_track_follows_the_person_and_ignores_frames_that_miss_a_limb() {
     // The walk carried from 6 m to 4 m away, with its true bone lengths.
     let n = 200;
-    let truth: Vec<Pose3> = synthetic::motion(n, 5.0)
-        .iter()
-        .enumerate()
-        .map(|(k, p)| Pose3 {
-            positions_m: p
-                .positions_m
-                .map(|q| q + Vector3::new(0.0, 0.0, 1.0 - 2.0 * k as f64 / n as f64)),
-        })
-        .collect();
-    let mut frames: Vec<skeleton::Pose2> = truth.iter().map(|t| project(&camera(), t)).collect();
+    let (truth, mut frames) = approaching(n);
     let lengths = truth[0].bone_lengths_m();
     let params = Params::default();
     let track = depth_track(&frames, &camera(), &lengths, &params, synthetic::FPS).unwrap();
@@ -703,4 +694,132 @@ fn the_torsos_give_a_rough_pitch_and_no_roll() {
         assert_eq!(floor.roll_deg(), 0.0);
     }
     assert_eq!(torso_up(&[]), None);
+}
+
+/// The walk carried from 6 m to 4 m away over `n` frames, and its 2D.
+fn approaching(n: usize) -> (Vec<Pose3>, Vec<skeleton::Pose2>) {
+    let truth: Vec<Pose3> = synthetic::motion(n, 5.0)
+        .iter()
+        .enumerate()
+        .map(|(k, p)| Pose3 {
+            positions_m: p
+                .positions_m
+                .map(|q| q + Vector3::new(0.0, 0.0, 1.0 - 2.0 * k as f64 / n as f64)),
+        })
+        .collect();
+    let frames = truth.iter().map(|t| project(&camera(), t)).collect();
+    (truth, frames)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    #[test]
+    fn the_depth_follower_is_the_quantile_of_the_past_window_averaged_over_the_past(
+        window_s in 0.1f64..1.5,
+        smoothing_s in prop_oneof![Just(0.0), 0.1f64..1.5],
+        quantile in prop_oneof![Just(1.0), 0.5f64..1.0],
+        armless in proptest::collection::vec(0usize..120, 0..6),
+    ) {
+        let (truth, mut frames) = approaching(120);
+        // Some frames miss their arms, and the first few their ankles too,
+        // before any frame shows the whole body.
+        for &i in &armless {
+            frames[i].joints[Joint::LeftWrist.index()] = None;
+        }
+        for f in &mut frames[..4] {
+            f.joints[Joint::LeftAnkle.index()] = None;
+        }
+        let lengths = truth[0].bone_lengths_m();
+        let params = Params {
+            depth_window_s: window_s,
+            depth_smoothing_s: smoothing_s,
+            depth_quantile: quantile,
+            ..Params::default()
+        };
+        let fps = synthetic::FPS;
+        let mut follower = DepthFollower::new(&camera(), &lengths, &params, fps).unwrap();
+        let got: Vec<Option<f64>> = frames.iter().map(|f| follower.push(f)).collect();
+        // The reference, frame by frame from the whole clip's past.
+        let body = |f: &skeleton::Pose2| {
+            Joint::ALL.iter().all(|&j| j == Joint::Head || f.get(j).is_some())
+        };
+        let first_body = frames.iter().position(body).unwrap();
+        let far: Vec<Option<f64>> =
+            frames.iter().map(|f| farthest_depth(f, &camera(), &lengths, 0.25, 100.0)).collect();
+        let w = (window_s * fps).round() as usize;
+        let sigma = smoothing_s * fps;
+        let reach = if sigma > 0.0 { (2.0 * sigma).ceil() as usize } else { 0 };
+        let mut raw: Vec<f64> = Vec::new();
+        let mut last = None;
+        for (i, got_i) in got.iter().enumerate() {
+            let mut v: Vec<f64> = (i.saturating_sub(w)..=i)
+                .filter(|&k| i < first_body || (k >= first_body && body(&frames[k])))
+                .filter_map(|k| far[k])
+                .collect();
+            v.sort_by(f64::total_cmp);
+            if !v.is_empty() {
+                last = Some(v[((v.len() - 1) as f64 * quantile).round() as usize]);
+            }
+            let Some(z) = last else {
+                prop_assert_eq!(*got_i, None);
+                continue;
+            };
+            raw.push(z);
+            let (mut sum, mut total) = (0.0, 0.0);
+            for (k, r) in raw.iter().rev().take(reach + 1).enumerate() {
+                let wk = if sigma > 0.0 { (-0.5 * (k as f64 / sigma).powi(2)).exp() } else { 1.0 };
+                sum += wk * r;
+                total += wk;
+            }
+            let expected = sum / total;
+            let z = got_i.unwrap();
+            prop_assert!((z - expected).abs() < 1e-9, "frame {}: {} against {}", i, z, expected);
+        }
+        // It follows the person, late by its windows, never ahead.
+        let back = w + reach;
+        for (i, z) in got.iter().enumerate().skip(4) {
+            let z = z.unwrap();
+            let depths = truth[i.saturating_sub(back)..=i].iter().map(|t| t.get(Joint::Waist).z);
+            let (lo, hi) = depths.fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
+            prop_assert!(z > lo - 0.05 && z < hi * 1.05, "frame {}: {} m, the person {}-{}", i, z, lo, hi);
+        }
+    }
+}
+
+#[test]
+fn the_depth_follower_is_off_where_the_depth_is_held_and_waits_for_a_waist() {
+    let (truth, frames) = approaching(20);
+    let lengths = truth[0].bone_lengths_m();
+    let held = Params { depth_window_s: 0.0, ..Params::default() };
+    assert!(DepthFollower::new(&camera(), &lengths, &held, synthetic::FPS).is_none());
+    let params = Params::default();
+    assert!(DepthFollower::new(&camera(), &lengths, &params, 0.0).is_none());
+    let mut f = DepthFollower::new(&camera(), &lengths, &params, synthetic::FPS).unwrap();
+    let mut no_waist = frames[0];
+    no_waist.joints[Joint::Waist.index()] = None;
+    assert_eq!(f.push(&no_waist), None);
+    assert_eq!(f.push(&skeleton::Pose2::default()), None);
+    let z = f.push(&frames[0]).unwrap();
+    assert!((z - truth[0].get(Joint::Waist).z).abs() < 0.05, "{z}");
+    // A frame without a depth keeps the one before.
+    assert_eq!(f.push(&no_waist), Some(z));
+}
+
+#[test]
+fn a_warmed_up_follower_gives_its_warm_up_a_clips_depths_and_goes_on_as_if_pushed() {
+    let (truth, frames) = approaching(150);
+    let lengths = truth[0].bone_lengths_m();
+    let params = Params::default();
+    let fps = synthetic::FPS;
+    let (held, rest) = frames.split_at(50);
+    let mut warmed = DepthFollower::new(&camera(), &lengths, &params, fps).unwrap();
+    let depths = warmed.warm_up(held).unwrap();
+    assert_eq!(Some(depths), depth_track(held, &camera(), &lengths, &params, fps));
+    let mut pushed = DepthFollower::new(&camera(), &lengths, &params, fps).unwrap();
+    for f in held {
+        pushed.push(f);
+    }
+    for f in rest {
+        assert_eq!(warmed.push(f), pushed.push(f));
+    }
 }
