@@ -267,7 +267,7 @@ impl LiftedFrame {
 }
 
 /// The frame rate whole-clip smoothing assumes when the input gives none.
-const ASSUMED_FPS: f64 = 30.0;
+pub(crate) const ASSUMED_FPS: f64 = 30.0;
 
 /// Below this many frames with a person, Step 1 is not run and the default
 /// proportions are used: the max-over-frames estimate of Eq. 1 needs the limbs

@@ -136,8 +136,13 @@ struct LiftArgs {
     camera_roll: f64,
     /// With `--input - --to jsonl`: the frames with a person held for Step 1
     /// before the first lifted frame is written.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = pipeline::scene::WARMUP_FRAMES)]
     warmup: usize,
+    /// With `--input - --to jsonl`: write each frame this many seconds late,
+    /// smoothed over the frames around it that have arrived (the whole-clip
+    /// smoothing's Gaussian, cut at the lag). 0 writes each frame on arrival.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    lag: f64,
     /// Frames per second of the input, overriding what the file says (the
     /// whole-clip smoothing works in seconds; without either, 30 is assumed).
     #[arg(long)]
@@ -325,6 +330,12 @@ fn run_lift(a: &LiftArgs) -> Result<(), Error> {
     if path.as_os_str() == "-" && a.to == Some(StdoutKind::Jsonl) {
         return run_stream(a, params, &read);
     }
+    if a.lag != 0.0 {
+        return Err(Error::Usage(
+            "--lag is for streams (--input - --to jsonl); a file is smoothed as a whole clip"
+                .into(),
+        ));
+    }
     let mut input = if path.as_os_str() == "-" {
         input::read_stdin(&read)?
     } else {
@@ -451,6 +462,9 @@ fn run_stream(
     if a.warmup == 0 {
         return Err(Error::Usage("--warmup must be at least 1 frame".into()));
     }
+    if !(a.lag.is_finite() && (0.0..=10.0).contains(&a.lag)) {
+        return Err(Error::Usage(format!("--lag {}: expected seconds, 0 to 10", a.lag)));
+    }
     let camera = match (a.camera.first(), a.image_size) {
         (Some(path), _) => camera_file::read_view(path, a.view.first().map(String::as_str))?,
         (None, Some((w, h))) => {
@@ -477,6 +491,8 @@ fn run_stream(
         warmup: a.warmup,
         height_m: a.height,
         mounting: mounting(a)?,
+        fps: a.fps,
+        lag_s: a.lag,
     };
     let stdin = std::io::stdin().lock();
     let stdout = std::io::stdout().lock();

@@ -6,13 +6,17 @@
 //! pose can be lifted, so the first `warmup` frames with a person are held, Step 1
 //! runs over them, and from then on every frame is lifted and written on arrival.
 //! The output is the streaming lifter's (no whole-clip smoothing, which would need
-//! the future).
+//! the future), its legs' reach measured on the warm-up (`pipeline::reach_legs`)
+//! and its Waist following the person's depth from the frames so far
+//! (`pipeline::scene::DepthFollower`).
 
+use std::collections::VecDeque;
 use std::io::{BufRead, Write};
 use std::path::Path;
 
 use camera::Camera;
-use pipeline::{Lifter, Params, bone_lengths};
+use pipeline::scene::{DepthFollower, FixedLag};
+use pipeline::{Frame, Lifter, Params, bone_lengths};
 use serde_json::json;
 use skeleton::{HeadPoint, Joint, Layout, Pose2};
 
@@ -37,6 +41,79 @@ pub(crate) struct StreamOptions {
     /// The camera's mounting: the scale from the floor under the warm-up's
     /// lifted ankles.
     pub(crate) mounting: Option<lift::Mounting>,
+    /// Frames per second (`--fps`), for the depth follower's windows and the lag.
+    pub(crate) fps: Option<f64>,
+    /// Seconds each frame is written late, smoothed (`--lag`); 0 on arrival.
+    pub(crate) lag_s: f64,
+}
+
+/// Writes the lifted frames in order: each on arrival, or through the
+/// fixed-lag smoother (`pipeline::scene::FixedLag`) that many frames late.
+struct Emitter {
+    scale: f64,
+    smoother: Option<FixedLag>,
+    /// The input keypoints of the frames the smoother holds, oldest first.
+    raws: VecDeque<Pose2>,
+    written: usize,
+}
+
+impl Emitter {
+    /// Takes the next lifted frame and its input; `false` when the reader
+    /// went away.
+    fn push(&mut self, out: &mut dyn Write, lifted: Frame, raw: Pose2) -> Result<bool, Error> {
+        let Some(smoother) = self.smoother.as_mut() else {
+            return self.write(out, &lifted, &raw);
+        };
+        self.raws.push_back(raw);
+        match smoother.push(lifted) {
+            Some(f) => {
+                let raw = self.raws.pop_front().unwrap_or_default();
+                self.write(out, &f, &raw)
+            }
+            None => Ok(true),
+        }
+    }
+
+    /// Writes the frames still held, at the end of the stream.
+    fn finish(&mut self, out: &mut dyn Write) -> Result<bool, Error> {
+        let Some(smoother) = self.smoother.as_mut() else { return Ok(true) };
+        let rest: Vec<Frame> = smoother.finish().collect();
+        for f in rest {
+            let raw = self.raws.pop_front().unwrap_or_default();
+            if !self.write(out, &f, &raw)? {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
+    fn write(&mut self, out: &mut dyn Write, f: &Frame, raw: &Pose2) -> Result<bool, Error> {
+        let more = write_line(out, &LiftedFrame::new(self.written, None, f, raw, self.scale))?;
+        self.written += usize::from(more);
+        Ok(more)
+    }
+}
+
+/// The streaming lifter with its depth follower (where the parameters track
+/// the depth): each frame's Waist held at the depth the frames so far give.
+struct Tracked {
+    lifter: Lifter,
+    depth: Option<DepthFollower>,
+    /// Frames lifted so far, the warm-up's included.
+    lifted: usize,
+}
+
+impl Tracked {
+    fn lift(&mut self, frame: &Pose2) -> Result<Frame, Error> {
+        if let Some(d) = self.depth.as_mut().and_then(|f| f.push(frame)) {
+            self.lifter.set_depth(d);
+        }
+        let index = self.lifted;
+        self.lifted += 1;
+        self.lifter
+            .lift(frame)
+            .map_err(|e| Error::input(Path::new("<stdin>"), format!("frame {index}: {e}")))
+    }
 }
 
 /// Lifts a JSON Lines stream from `reader` to `out`; returns the frames written.
@@ -58,8 +135,7 @@ pub(crate) fn run(
     let mut lines_read = keypoints::JsonLines::new(o.layout);
     let mut held: Vec<(Pose2, Pose2)> = Vec::new();
     let mut people = 0usize;
-    let mut lifter: Option<(Lifter, f64)> = None;
-    let mut written = 0usize;
+    let mut lifter: Option<(Tracked, Emitter)> = None;
     let mut normalized_noted = false;
     let mut lines = reader.lines().enumerate();
     loop {
@@ -128,16 +204,40 @@ pub(crate) fn run(
             let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
             let (proportions, spine) =
                 lift::step1(path, &frames, &pinhole, &o.params, false, None, &mut *note)?;
-            let lengths = bone_lengths(&proportions, spine);
-            let mut l = Lifter::new(pinhole, lengths, o.params.clone())
+            let fps = o.fps.unwrap_or(lift::ASSUMED_FPS);
+            // The legs' reach over the warm-up, as a clip of it.
+            let lengths = pipeline::reach_legs(
+                &pinhole,
+                &bone_lengths(&proportions, spine),
+                &o.params,
+                &frames,
+                fps,
+            )
+            .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
+            let l = Lifter::new(pinhole, lengths, o.params.clone())
                 .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
+            let depth = DepthFollower::new(&pinhole, &lengths, &o.params, fps);
+            if (depth.is_some() || o.lag_s > 0.0) && o.fps.is_none() {
+                note(format!(
+                    "the stream gives no frame rate: its windows in seconds (the depth over {} s, the lag) assume {} frames per second (--fps)",
+                    o.params.depth_window_s,
+                    lift::ASSUMED_FPS
+                ));
+            }
+            let lag = (o.lag_s * fps).round() as usize;
+            let mut l = Tracked { lifter: l, depth, lifted: frames.len() };
             // The held frames are lifted before the header: with a mounting,
-            // the floor under them sets the scale of the whole stream.
-            let lifted = held
+            // the floor under them sets the scale of the whole stream. Their
+            // depths are a clip's of them; the follower goes on from there.
+            let depths = l.depth.as_mut().and_then(|f| f.warm_up(&frames));
+            let lifted = frames
                 .iter()
                 .enumerate()
-                .map(|(i, (f, _))| {
-                    l.lift(f).map_err(|e| Error::input(path, format!("frame {i}: {e}")))
+                .map(|(i, f)| {
+                    if let Some(d) = &depths {
+                        l.lifter.set_depth(d[i]);
+                    }
+                    l.lifter.lift(f).map_err(|e| Error::input(path, format!("frame {i}: {e}")))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             let (scale, k, floor) = lift::choose_scale(
@@ -161,50 +261,49 @@ pub(crate) fn run(
                 "parents": Joint::ALL.iter().map(|j| j.parent().map(Joint::index)).collect::<Vec<_>>(),
                 "bone_lengths_m": lengths.iter().map(|l| l * k).collect::<Vec<_>>(),
                 "warmup_frames": held.len(),
+                "lag_frames": lag,
             });
             if let Some(f) = &floor {
                 header["floor"] = json!(f);
             }
             if !write_line(&mut out, &header)? {
-                return Ok(written);
+                return Ok(0);
             }
+            let when = match lag {
+                0 => "lifting on arrival from here".to_string(),
+                n => format!("lifting on arrival, each frame written {n} frame(s) late, smoothed"),
+            };
             note(format!(
-                "Step 1 from the first {} frame(s) ({people} with a person); lifting on arrival from here",
+                "Step 1 from the first {} frame(s) ({people} with a person); {when}",
                 held.len()
             ));
-            for ((_, raw), f) in std::mem::take(&mut held).iter().zip(&lifted) {
-                if !write_line(&mut out, &LiftedFrame::new(written, None, f, raw, k))? {
-                    return Ok(written);
+            let smoother =
+                (lag > 0).then(|| FixedLag::new(fps, o.params.clip_smoothing_s, lag, lengths));
+            let mut e =
+                Emitter { scale: k, smoother, raws: VecDeque::with_capacity(lag + 1), written: 0 };
+            for ((_, raw), f) in std::mem::take(&mut held).iter().zip(lifted) {
+                if !e.push(&mut out, f, *raw)? {
+                    return Ok(e.written);
                 }
-                written += 1;
             }
-            lifter = Some((l, k));
+            lifter = Some((l, e));
             continue;
         }
         let Some((f, raw)) = undistorted else { break };
-        if let Some((l, k)) = lifter.as_mut() {
-            if !lift_and_write(l, *k, written, &f, &raw, &mut out)? {
-                return Ok(written);
+        if let Some((l, e)) = lifter.as_mut() {
+            let lifted = l.lift(&f)?;
+            if !e.push(&mut out, lifted, raw)? {
+                return Ok(e.written);
             }
-            written += 1;
         }
     }
-    Ok(written)
-}
-
-/// Lifts one frame and writes its line; `false` when the reader went away.
-fn lift_and_write(
-    lifter: &mut Lifter,
-    scale: f64,
-    index: usize,
-    frame: &Pose2,
-    raw: &Pose2,
-    out: &mut dyn Write,
-) -> Result<bool, Error> {
-    let lifted = lifter
-        .lift(frame)
-        .map_err(|e| Error::input(Path::new("<stdin>"), format!("frame {index}: {e}")))?;
-    write_line(out, &LiftedFrame::new(index, None, &lifted, raw, scale))
+    match lifter {
+        Some((_, mut e)) => {
+            e.finish(&mut out)?;
+            Ok(e.written)
+        }
+        None => Ok(0),
+    }
 }
 
 /// Writes `value` as one JSON line and flushes; `false` when the reader went

@@ -36,6 +36,24 @@ fn spawn<I: IntoIterator<Item = S>, S: AsRef<std::ffi::OsStr>>(args: I) -> std::
         .unwrap()
 }
 
+/// The lines of a spawned child's standard output as they come, read on a
+/// thread (join it after the child exits).
+fn lines_of(
+    child: &mut std::process::Child,
+) -> (std::sync::mpsc::Receiver<String>, std::thread::JoinHandle<()>) {
+    use std::io::{BufRead, BufReader};
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stdout = child.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        for l in BufReader::new(stdout).lines() {
+            if tx.send(l.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    (rx, reader)
+}
+
 /// The binary on `args` with `input` on its standard input, written from a
 /// thread (the child writes while it reads).
 fn run_with_stdin(args: &[&str], input: &str) -> Output {
@@ -1196,7 +1214,7 @@ fn mediapipe_csv_in_three_layouts_lifts_like_its_json() {
 /// OpenPose directory.
 #[test]
 fn json_lines_on_stdin_stream_out_frame_by_frame() {
-    use std::io::{BufRead, BufReader, Write};
+    use std::io::Write;
     let dir = scratch("stream");
     let camera = dir.join("camera.ron");
     std::fs::write(&camera, CAMERA_RON).unwrap();
@@ -1221,15 +1239,7 @@ fn json_lines_on_stdin_stream_out_frame_by_frame() {
         "10",
     ]);
     let mut stdin = child.stdin.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    let stdout = child.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        for l in BufReader::new(stdout).lines() {
-            if tx.send(l.unwrap()).is_err() {
-                break;
-            }
-        }
-    });
+    let (rx, reader) = lines_of(&mut child);
     let wait = std::time::Duration::from_secs(20);
     // The warm-up, then five more: the header and 15 frames must arrive while
     // stdin stays open.
@@ -1289,6 +1299,185 @@ fn json_lines_on_stdin_stream_out_frame_by_frame() {
     for f in [0, 16, 18, 39] {
         assert_eq!(joints_of(&whole, f), joints_of(&reference, f), "frame {f}");
     }
+}
+
+/// A person who walks from 6 m to 3.5 m in front of the camera over 6 s and
+/// stays there for 6 s, streamed as a detector would write it (OpenPose JSON Lines, `--fps 25`):
+/// the streaming lifter follows the person's depth from the frames so far, so
+/// the lifted Waist comes nearer in the proportion the person does (the
+/// output's scale is the supposed depth's, so ratios, not metres, are the
+/// truth's), and with the depth held (`--params` with `depth_window_s: 0`)
+/// it stays at 5 m.
+#[test]
+fn a_stream_follows_a_person_walking_up_to_the_camera() {
+    let dir = scratch("stream-depth");
+    let camera_file = dir.join("camera.ron");
+    std::fs::write(&camera_file, CAMERA_RON).unwrap();
+    let n = 300;
+    let depth = |k: usize| 6.0 - 2.5 * (k as f64 / (n / 2) as f64).min(1.0);
+    let text: String = pipeline::synthetic::motion(n, 5.0)
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let shifted = p.positions_m.map(|q| q + nalgebra::Vector3::z() * (depth(k) - 5.0));
+            let pose = pipeline::observe(&camera(), &shifted);
+            let people =
+                json!([{"pose_keypoints_2d": flat(&keypoints(Layout::OpenPoseBody25, &pose))}]);
+            serde_json::to_string(&json!({"people": people})).unwrap() + "\n"
+        })
+        .collect();
+    let waists = |extra: &[&str]| -> Vec<f64> {
+        let mut args = vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap()];
+        args.extend(["--to", "jsonl", "--fps", "25"]);
+        args.extend(extra);
+        let o = run_with_stdin(&args, &text);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let lines: Vec<Value> = String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines.len(), n + 1);
+        lines[1..].iter().map(|f| f["joints_m"][0][2].as_f64().unwrap()).collect()
+    };
+    let z = waists(&[]);
+    // The mean Waist depth of the first and the last 50 frames, against the truth's.
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let lifted = mean(&z[n - 50..]) / mean(&z[..50]);
+    let truth = mean(&(n - 50..n).map(depth).collect::<Vec<_>>())
+        / mean(&(0..50).map(depth).collect::<Vec<_>>());
+    assert!((lifted - truth).abs() < 0.03, "lifted {lifted:.3}, the person {truth:.3}");
+    // Smoothly, without a step.
+    for w in z.windows(2) {
+        assert!((w[1] - w[0]).abs() < 0.05, "a step of {:.3} m", w[1] - w[0]);
+    }
+    let params = dir.join("held.ron");
+    std::fs::write(&params, "(depth_window_s: 0.0)").unwrap();
+    let held = waists(&["--params", params.to_str().unwrap()]);
+    assert!(held.iter().all(|z| (z - 5.0).abs() < 0.1), "{:?}", &held[..5]);
+}
+
+/// `--lag 0.2` on a stream at 25 fps: each frame comes out 5 frames late
+/// (the header says so), smoothed over the frames around it that have come
+/// in, so the lifted motion of keypoints with 3 px of noise is steadier than
+/// on arrival; at the end of the input the held frames come out too, every
+/// frame once and in order. A file is a whole clip: `--lag` there, or a
+/// negative lag, is a usage error.
+#[test]
+fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
+    use std::io::Write;
+    let dir = scratch("stream-lag");
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut noise = move || {
+        // The sum of four uniforms, centred: about a standard deviation of 0.58.
+        (0..4)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .sum::<f64>()
+            * 3.0
+            / 0.58
+    };
+    let n = 120;
+    let text: String = poses(n)
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let k: Vec<f64> = keypoints(Layout::OpenPoseBody25, p)
+                .iter()
+                .flat_map(|k| match k[2] {
+                    0.0 => [0.0; 3],
+                    c => [k[0] + noise(), k[1] + noise(), c],
+                })
+                .collect();
+            let people = if i == 70 { json!([]) } else { json!([{"pose_keypoints_2d": k}]) };
+            serde_json::to_string(&json!({"people": people})).unwrap() + "\n"
+        })
+        .collect();
+    let base = ["lift", "-q", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "jsonl"];
+    let stream = |extra: &[&str]| -> Vec<Value> {
+        let args: Vec<&str> =
+            base.iter().copied().chain(["--fps", "25"]).chain(extra.iter().copied()).collect();
+        let o = run_with_stdin(&args, &text);
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    };
+    let late = stream(&["--lag", "0.2"]);
+    let prompt = stream(&[]);
+    assert_eq!(late[0]["lag_frames"], 5);
+    assert_eq!(prompt[0]["lag_frames"], 0);
+    assert_eq!(late.len(), n + 1);
+    for (i, f) in late[1..].iter().enumerate() {
+        assert_eq!(f["index"], i);
+        assert_eq!(f["gap"], i == 70, "frame {i}");
+        assert_eq!(f["keypoints_px"], prompt[i + 1]["keypoints_px"], "frame {i}");
+    }
+    // Steadier: the mean second difference of the joints about the Waist.
+    let roughness = |lines: &[Value]| {
+        let joints: Vec<Vec<[f64; 3]>> = lines[1..]
+            .iter()
+            .filter(|f| f["gap"] == false)
+            .map(|f| {
+                let j = f["joints_m"].as_array().unwrap();
+                let at = |k: usize, a: usize| j[k][a].as_f64().unwrap() - j[0][a].as_f64().unwrap();
+                (0..15).map(|k| [at(k, 0), at(k, 1), at(k, 2)]).collect()
+            })
+            .collect();
+        let mut sum = 0.0;
+        for w in joints.windows(3) {
+            for ((a, b), c) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+                let d: f64 = (0..3).map(|x| (a[x] - 2.0 * b[x] + c[x]).powi(2)).sum();
+                sum += d.sqrt();
+            }
+        }
+        sum / (15 * (joints.len() - 2)) as f64
+    };
+    let (r_late, r_prompt) = (roughness(&late), roughness(&prompt));
+    assert!(r_late < 0.3 * r_prompt, "lagged {r_late:.4} m, on arrival {r_prompt:.4} m");
+
+    // Late while the input is open: after the warm-up and 10 frames more, 15
+    // frames have come out, not 20.
+    let mut args: Vec<&str> = base.to_vec();
+    args.extend(["--fps", "25", "--lag", "0.2", "--warmup", "10"]);
+    let mut child = spawn(&args);
+    let mut stdin = child.stdin.take().unwrap();
+    let (rx, reader) = lines_of(&mut child);
+    for l in text.lines().take(20) {
+        stdin.write_all(format!("{l}\n").as_bytes()).unwrap();
+    }
+    stdin.flush().unwrap();
+    let wait = std::time::Duration::from_secs(20);
+    for k in 0..16 {
+        rx.recv_timeout(wait).unwrap_or_else(|_| panic!("line {k} held back"));
+    }
+    assert!(rx.recv_timeout(std::time::Duration::from_millis(500)).is_err(), "not late");
+    drop(stdin);
+    let rest = std::iter::from_fn(|| rx.recv_timeout(wait).ok()).count();
+    assert_eq!(rest, 5);
+    assert!(child.wait().unwrap().success());
+    reader.join().unwrap();
+
+    let input = dir.join("clip.json");
+    std::fs::write(&input, &text).unwrap();
+    let out = dir.join("out.json");
+    rejects(
+        &strs(&lift_args(&input, &camera, &out, &["--lag", "0.2"])),
+        &out,
+        "--lag is for streams",
+        2,
+    );
+    let o = run(&[&base[..], &["--lag", "-1"]].concat());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--lag -1: expected seconds"), "{}", stderr(&o));
 }
 
 /// An MMPose evaluation dump over unrelated images: sparse numeric image ids,
