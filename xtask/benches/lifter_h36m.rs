@@ -4,8 +4,9 @@
 //! real, distorted camera (as `cargo xtask eval`'s `gt`) and the real Stacked
 //! Hourglass detections (as `sh`), the first 2000 frames each (the clip has
 //! 1612, so all of them), one thread, the lifter and
-//! Step 1 built outside the timed loop; and the whole-clip smoothing and refit
-//! that follow a clip's lift.
+//! Step 1 built outside the timed loop; the stream as `g2opose lift --to jsonl
+//! --lag 0.2` lifts it (the depth follower, the lifter, the fixed lag); and
+//! the whole-clip smoothing and refit that follow a clip's lift.
 //!
 //! `cargo bench -p xtask --bench lifter_h36m`; it reads ../shared/data/h36m and
 //! says `skipped` when the data is absent. Numbers in docs/benchmarks.md.
@@ -90,6 +91,25 @@ fn lifter(c: &mut Criterion) {
             }
         };
         group.bench_function(*name, |b| b.iter(|| stream(&params)));
+        // The stream as `g2opose lift --input - --to jsonl --lag 0.2` lifts
+        // it: `Params::streaming()`, each frame's depth from the frames so far
+        // (`scene::DepthFollower`) and the fixed-lag smoothing after the lift.
+        let streaming = Params::streaming();
+        let follow = || {
+            let mut lifter = Lifter::new(*camera, lengths, streaming.clone()).unwrap();
+            let mut depth =
+                pipeline::scene::DepthFollower::new(camera, &lengths, &streaming, *fps).unwrap();
+            let lag = (0.2 * fps).round() as usize;
+            let sigma = Params::default().clip_smoothing_s;
+            let mut smoother = pipeline::scene::FixedLag::new(*fps, sigma, lag, lengths);
+            for f in frames {
+                if let Some(d) = depth.push(f) {
+                    lifter.set_depth(d);
+                }
+                black_box(smoother.push(lifter.lift(f).unwrap()));
+            }
+        };
+        group.bench_function(format!("{name}_follow_lag"), |b| b.iter(follow));
         // The same without the warm damping (`solver_warm_damping: None`), for
         // the comparison in docs/benchmarks.md.
         let cold = Params { solver_warm_damping: None, ..params.clone() };
