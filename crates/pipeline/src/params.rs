@@ -518,18 +518,15 @@ impl Params {
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// whole-clip ones (the two smoothings, the refit and the backward pass),
-    /// which need the frames after the one they shape; the depth track and
-    /// the legs' reach come from the frames so far ([`Params::causal`]).
+    /// whole-clip ones (the keypoint smoothing and the backward pass), which
+    /// need the frames after the one they shape; the depth track and the
+    /// legs' reach come from the frames so far ([`Params::causal`]), and
+    /// `clip_smoothing_s` and the refit after it are those of a stream
+    /// written late (`g2opose lift --to jsonl --lag`, `cargo xtask eval
+    /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
+    /// without which a stream is neither smoothed nor refit.
     pub fn streaming() -> Self {
-        Self {
-            clip_smoothing_s: 0.0,
-            keypoint_smoothing_s: 0.0,
-            refit_anchor: None,
-            both_directions: false,
-            causal: true,
-            ..Self::default()
-        }
+        Self { keypoint_smoothing_s: 0.0, both_directions: false, causal: true, ..Self::default() }
     }
 
     /// Whether [`crate::lift_clip`] lifts a clip backward too:

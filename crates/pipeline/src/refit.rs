@@ -136,6 +136,59 @@ impl FrameGraph {
     }
 }
 
+/// [`refit_clip`] one frame at a time: for a stream, each frame as it leaves
+/// the fixed-lag smoothing ([`crate::scene::FixedLag`]), with the keypoint
+/// noise of its warm-up. Built once; a refit allocates nothing.
+pub struct Refitter {
+    graph: FrameGraph,
+    solver: graphopt::Params,
+    lengths: [f64; NUM_BONES],
+    exact: bool,
+}
+
+impl std::fmt::Debug for Refitter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Refitter").field("lengths", &self.lengths).finish_non_exhaustive()
+    }
+}
+
+impl Refitter {
+    /// A refit through `camera` with the bone lengths `lengths` for 2D with
+    /// `noise_px` of keypoint noise ([`crate::scene::keypoint_noise_px`]);
+    /// `None` when `params` has no refit ([`Params::refit_anchor`]) or no
+    /// smoothing to undo ([`Params::clip_smoothing_s`] 0).
+    pub fn new(
+        camera: &Camera,
+        lengths: &[f64; NUM_BONES],
+        params: &Params,
+        noise_px: Option<f64>,
+    ) -> Option<Self> {
+        let anchor = anchor_weight(params, noise_px)?;
+        if params.clip_smoothing_s <= 0.0 {
+            return None;
+        }
+        let graph = FrameGraph::new(camera, lengths, params, anchor).ok()?;
+        let solver = graphopt::Params {
+            max_iterations: REFIT_ITERATIONS,
+            rel_cost_tol: params.solver_rel_tol,
+            check_final_jacobians: false,
+            ..graphopt::Params::default()
+        };
+        Some(Self { graph, solver, lengths: *lengths, exact: params.exact_bone_lengths })
+    }
+
+    /// Refits a smoothed `frame` to its `keypoints`; a failed solve keeps the
+    /// pose. With [`Params::exact_bone_lengths`] the bones are then made exact.
+    pub fn refit(&mut self, frame: &mut Frame, keypoints: &Pose2) {
+        self.graph.refit(frame, keypoints, &self.solver);
+        if self.exact
+            && let Some(pose) = frame.pose.as_mut()
+        {
+            crate::scene::exact_lengths(pose, &self.lengths);
+        }
+    }
+}
+
 /// Refits every posed frame of a smoothed whole clip to `keypoints` (the 2D
 /// it was lifted from, frame for frame), through `camera`, with the clip's
 /// bone lengths `lengths` ([`Params::refit_anchor`]; nothing when that is
@@ -155,23 +208,11 @@ pub fn refit_clip(
     params: &Params,
     noise_px: Option<f64>,
 ) {
-    let Some(anchor) = anchor_weight(params, noise_px) else { return };
-    if params.clip_smoothing_s <= 0.0 || frames.iter().all(|f| f.pose.is_none()) {
+    if frames.iter().all(|f| f.pose.is_none()) {
         return;
     }
-    let Ok(mut g) = FrameGraph::new(camera, lengths, params, anchor) else { return };
-    let solver = graphopt::Params {
-        max_iterations: REFIT_ITERATIONS,
-        rel_cost_tol: params.solver_rel_tol,
-        check_final_jacobians: false,
-        ..graphopt::Params::default()
-    };
+    let Some(mut r) = Refitter::new(camera, lengths, params, noise_px) else { return };
     for (frame, kp) in frames.iter_mut().zip(keypoints) {
-        g.refit(frame, kp, &solver);
-        if params.exact_bone_lengths
-            && let Some(pose) = frame.pose.as_mut()
-        {
-            crate::scene::exact_lengths(pose, lengths);
-        }
+        r.refit(frame, kp);
     }
 }

@@ -1,5 +1,5 @@
 //! The lifter, with the depth follower before it and the fixed-lag smoother
-//! after it, allocates nothing per frame in the steady state.
+//! and the refit after it, allocates nothing per frame in the steady state.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -60,13 +60,18 @@ fn steady_state_lifting_allocates_nothing() {
         lifter.lift(f).unwrap();
     }
     let mut smoother = pipeline::scene::FixedLag::new(50.0, 0.2, 10, synthetic::LENGTHS_M);
+    let mut refit =
+        pipeline::refit::Refitter::new(&cam, &synthetic::LENGTHS_M, &params, Some(0.5)).unwrap();
     COUNT.with(|c| c.set(0));
     ON.with(|c| c.set(true));
     let mut returned = 0;
-    for f in &inputs[50..] {
+    for (i, f) in inputs.iter().enumerate().skip(50) {
         follow(&mut lifter, f);
         let lifted = lifter.lift(f).unwrap();
-        returned += usize::from(smoother.push(lifted).is_some());
+        if let Some(mut out) = smoother.push(lifted) {
+            refit.refit(&mut out, &inputs[i - 10]);
+            returned += 1;
+        }
     }
     ON.with(|c| c.set(false));
     let n = COUNT.with(Cell::get);

@@ -2,7 +2,7 @@
 //! on their bones, on the depth branches they had.
 
 use camera::dual_point;
-use pipeline::refit::{anchor_weight, refit_clip};
+use pipeline::refit::{Refitter, anchor_weight, refit_clip};
 use pipeline::{Diagnostics, Frame, Params, synthetic};
 use proptest::prelude::*;
 use skeleton::{Joint, Pose2, Pose3};
@@ -172,5 +172,20 @@ fn jittery_keypoints_pull_less_and_off_is_off() {
     let off = Params { refit_anchor: None, ..Params::default() };
     assert_eq!(refit(Some(0.0), &off).1, 0.0);
     assert!(Params::paper().refit_anchor.is_none());
-    assert!(Params::streaming().refit_anchor.is_none());
+    // One frame at a time, as a stream refits, it is the whole clip's refit;
+    // with no smoothing to undo there is none.
+    let mut whole = before.clone();
+    refit_clip(&mut whole, &keypoints, &camera(), &lengths, &params, Some(1.0));
+    let mut r = Refitter::new(&camera(), &lengths, &params, Some(1.0)).unwrap();
+    let mut one = before.clone();
+    for (f, k) in one.iter_mut().zip(&keypoints) {
+        r.refit(f, k);
+    }
+    assert_eq!(
+        one.iter().map(|f| f.pose).collect::<Vec<_>>(),
+        whole.iter().map(|f| f.pose).collect::<Vec<_>>()
+    );
+    let unsmoothed = Params { clip_smoothing_s: 0.0, ..params.clone() };
+    assert!(Refitter::new(&camera(), &lengths, &unsmoothed, None).is_none());
+    assert!(Refitter::new(&camera(), &lengths, &off, None).is_none());
 }
