@@ -5,7 +5,8 @@
 //! Hourglass detections (as `sh`), the first 2000 frames each (the clip has
 //! 1612, so all of them), one thread, the lifter and
 //! Step 1 built outside the timed loop; the stream as `g2opose lift --to jsonl
-//! --lag 0.2` lifts it (the depth follower, the lifter, the fixed lag); and
+//! --lag 0.2` lifts it (the depth follower, the lifter, the fixed lag, the
+//! refit); and
 //! the whole-clip smoothing and refit that follow a clip's lift.
 //!
 //! `cargo bench -p xtask --bench lifter_h36m`; it reads ../shared/data/h36m and
@@ -93,20 +94,28 @@ fn lifter(c: &mut Criterion) {
         group.bench_function(*name, |b| b.iter(|| stream(&params)));
         // The stream as `g2opose lift --input - --to jsonl --lag 0.2` lifts
         // it: `Params::streaming()`, each frame's depth from the frames so far
-        // (`scene::DepthFollower`) and the fixed-lag smoothing after the lift.
+        // (`scene::DepthFollower`), the fixed-lag smoothing after the lift and
+        // the refit of each frame that leaves it, with the keypoint noise of
+        // the first 50 frames, as a stream has it; the legs' reach aside).
         let streaming = Params::streaming();
         let follow = || {
             let mut lifter = Lifter::new(*camera, lengths, streaming.clone()).unwrap();
             let mut depth =
                 pipeline::scene::DepthFollower::new(camera, &lengths, &streaming, *fps).unwrap();
             let lag = (0.2 * fps).round() as usize;
-            let sigma = Params::default().clip_smoothing_s;
+            let sigma = streaming.clip_smoothing_s;
             let mut smoother = pipeline::scene::FixedLag::new(*fps, sigma, lag, lengths);
-            for f in frames {
+            let noise = pipeline::scene::keypoint_noise_px(&frames[..50]);
+            let mut refit =
+                pipeline::refit::Refitter::new(camera, &lengths, &streaming, noise).unwrap();
+            for (i, f) in frames.iter().enumerate() {
                 if let Some(d) = depth.push(f) {
                     lifter.set_depth(d);
                 }
-                black_box(smoother.push(lifter.lift(f).unwrap()));
+                if let Some(mut out) = smoother.push(lifter.lift(f).unwrap()) {
+                    refit.refit(&mut out, &frames[i - lag]);
+                    black_box(out);
+                }
             }
         };
         group.bench_function(format!("{name}_follow_lag"), |b| b.iter(follow));

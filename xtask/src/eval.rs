@@ -795,7 +795,9 @@ fn evaluate(
 }
 
 /// What follows the lifter for one view: the whole-clip smoothing (or, with
-/// `--lag`, the fixed-lag one; off when `clip_smoothing_s` is 0), the refit
+/// `--lag`, the fixed-lag one, and for a stream, `Params::causal`, the refit
+/// of each frame after it; off when `clip_smoothing_s` is 0, and for a
+/// stream without `--lag`), the refit
 /// after a whole clip's smoothing (`Params::refit_anchor`), then the
 /// `--oracle-floor` diagnostic. The smoothing and the refit are timed into `sc`.
 fn finish_view(
@@ -807,7 +809,8 @@ fn finish_view(
     o: &Options,
 ) -> Vec<pipeline::Frame> {
     let mut frames = out.to_vec();
-    if params.clip_smoothing_s > 0.0 {
+    // A stream (`Params::causal`) is smoothed only when written late.
+    if params.clip_smoothing_s > 0.0 && (o.lag.is_some() || !params.causal) {
         let t = std::time::Instant::now();
         match o.lag {
             // Streaming with a fixed lag: each frame smoothed with at most
@@ -822,6 +825,21 @@ fn finish_view(
                 );
                 let mut v: Vec<pipeline::Frame> = out.iter().filter_map(|f| s.push(*f)).collect();
                 v.extend(s.finish());
+                // A stream refits each frame as it leaves the smoothing, with
+                // the keypoint noise of its warm-up.
+                if params.causal {
+                    let inputs = view.inputs(params);
+                    let warm_up = &inputs[..pipeline::scene::WARMUP_FRAMES.min(inputs.len())];
+                    let noise = pipeline::scene::keypoint_noise_px(warm_up);
+                    pipeline::refit::refit_clip(
+                        &mut v,
+                        inputs,
+                        &view.camera,
+                        lengths,
+                        params,
+                        noise,
+                    );
+                }
                 frames = v;
             }
             // The whole clip, then the refit after its smoothing

@@ -15,6 +15,7 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 
 use camera::Camera;
+use pipeline::refit::Refitter;
 use pipeline::scene::{DepthFollower, FixedLag};
 use pipeline::{Frame, Lifter, Params, bone_lengths};
 use serde_json::json;
@@ -48,43 +49,55 @@ pub(crate) struct StreamOptions {
 }
 
 /// Writes the lifted frames in order: each on arrival, or through the
-/// fixed-lag smoother (`pipeline::scene::FixedLag`) that many frames late.
+/// fixed-lag smoother (`pipeline::scene::FixedLag`) that many frames late,
+/// each then refit to its keypoints (`pipeline::refit::Refitter`).
 struct Emitter {
     scale: f64,
-    smoother: Option<FixedLag>,
-    /// The input keypoints of the frames the smoother holds, oldest first.
-    raws: VecDeque<Pose2>,
+    smoother: Option<(FixedLag, Option<Refitter>)>,
+    /// The lifter's (undistorted) and the input keypoints of the frames the
+    /// smoother holds, oldest first.
+    held: VecDeque<(Pose2, Pose2)>,
     written: usize,
 }
 
 impl Emitter {
-    /// Takes the next lifted frame and its input; `false` when the reader
-    /// went away.
-    fn push(&mut self, out: &mut dyn Write, lifted: Frame, raw: Pose2) -> Result<bool, Error> {
-        let Some(smoother) = self.smoother.as_mut() else {
-            return self.write(out, &lifted, &raw);
+    /// Takes the next lifted frame, the keypoints it was lifted from and the
+    /// input's; `false` when the reader went away.
+    fn push(
+        &mut self,
+        out: &mut dyn Write,
+        lifted: Frame,
+        keypoints: (Pose2, Pose2),
+    ) -> Result<bool, Error> {
+        let Some((smoother, _)) = self.smoother.as_mut() else {
+            return self.write(out, &lifted, &keypoints.1);
         };
-        self.raws.push_back(raw);
+        self.held.push_back(keypoints);
         match smoother.push(lifted) {
-            Some(f) => {
-                let raw = self.raws.pop_front().unwrap_or_default();
-                self.write(out, &f, &raw)
-            }
+            Some(f) => self.refit_and_write(out, f),
             None => Ok(true),
         }
     }
 
     /// Writes the frames still held, at the end of the stream.
     fn finish(&mut self, out: &mut dyn Write) -> Result<bool, Error> {
-        let Some(smoother) = self.smoother.as_mut() else { return Ok(true) };
+        let Some((smoother, _)) = self.smoother.as_mut() else { return Ok(true) };
         let rest: Vec<Frame> = smoother.finish().collect();
         for f in rest {
-            let raw = self.raws.pop_front().unwrap_or_default();
-            if !self.write(out, &f, &raw)? {
+            if !self.refit_and_write(out, f)? {
                 return Ok(false);
             }
         }
         Ok(true)
+    }
+
+    /// Refits a frame that left the smoother to its keypoints and writes it.
+    fn refit_and_write(&mut self, out: &mut dyn Write, mut f: Frame) -> Result<bool, Error> {
+        let (keypoints, raw) = self.held.pop_front().unwrap_or_default();
+        if let Some((_, Some(r))) = self.smoother.as_mut() {
+            r.refit(&mut f, &keypoints);
+        }
+        self.write(out, &f, &raw)
     }
 
     fn write(&mut self, out: &mut dyn Write, f: &Frame, raw: &Pose2) -> Result<bool, Error> {
@@ -277,12 +290,15 @@ pub(crate) fn run(
                 "Step 1 from the first {} frame(s) ({people} with a person); {when}",
                 held.len()
             ));
-            let smoother =
-                (lag > 0).then(|| FixedLag::new(fps, o.params.clip_smoothing_s, lag, lengths));
+            let smoother = (lag > 0).then(|| {
+                let noise = pipeline::scene::keypoint_noise_px(&frames);
+                let refit = Refitter::new(&pinhole, &lengths, &o.params, noise);
+                (FixedLag::new(fps, o.params.clip_smoothing_s, lag, lengths), refit)
+            });
             let mut e =
-                Emitter { scale: k, smoother, raws: VecDeque::with_capacity(lag + 1), written: 0 };
-            for ((_, raw), f) in std::mem::take(&mut held).iter().zip(lifted) {
-                if !e.push(&mut out, f, *raw)? {
+                Emitter { scale: k, smoother, held: VecDeque::with_capacity(lag + 1), written: 0 };
+            for (pair, f) in std::mem::take(&mut held).into_iter().zip(lifted) {
+                if !e.push(&mut out, f, pair)? {
                     return Ok(e.written);
                 }
             }
@@ -292,7 +308,7 @@ pub(crate) fn run(
         let Some((f, raw)) = undistorted else { break };
         if let Some((l, e)) = lifter.as_mut() {
             let lifted = l.lift(&f)?;
-            if !e.push(&mut out, lifted, raw)? {
+            if !e.push(&mut out, lifted, (f, raw))? {
                 return Ok(e.written);
             }
         }

@@ -1360,15 +1360,16 @@ fn a_stream_follows_a_person_walking_up_to_the_camera() {
 /// `--lag 0.2` on a stream at 25 fps: each frame comes out 5 frames late
 /// (the header says so), smoothed over the frames around it that have come
 /// in, so the lifted motion of keypoints with 3 px of noise is steadier than
-/// on arrival; at the end of the input the held frames come out too, every
-/// frame once and in order. A file is a whole clip: `--lag` there, or a
+/// on arrival, and refit, so that on clean keypoints it projects nearer them
+/// than without the refit; at the end of the input the held frames come out
+/// too, every frame once and in order. A file is a whole clip: `--lag` there, or a
 /// negative lag, is a usage error.
 #[test]
 fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
     use std::io::Write;
     let dir = scratch("stream-lag");
-    let camera = dir.join("camera.ron");
-    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let camera_file = dir.join("camera.ron");
+    std::fs::write(&camera_file, CAMERA_RON).unwrap();
     let mut state = 0x9e37_79b9_7f4a_7c15_u64;
     let mut noise = move || {
         // The sum of four uniforms, centred: about a standard deviation of 0.58.
@@ -1399,7 +1400,7 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
             serde_json::to_string(&json!({"people": people})).unwrap() + "\n"
         })
         .collect();
-    let base = ["lift", "-q", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "jsonl"];
+    let base = ["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
     let stream = |extra: &[&str]| -> Vec<Value> {
         let args: Vec<&str> =
             base.iter().copied().chain(["--fps", "25"]).chain(extra.iter().copied()).collect();
@@ -1444,6 +1445,48 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
     let (r_late, r_prompt) = (roughness(&late), roughness(&prompt));
     assert!(r_late < 0.3 * r_prompt, "lagged {r_late:.4} m, on arrival {r_prompt:.4} m");
 
+    // On clean keypoints the refit after the lag takes the smoothing's blur
+    // back: the joints project nearer their keypoints than without it.
+    let clean: String = poses(n)
+        .iter()
+        .map(|p| {
+            let k = flat(&keypoints(Layout::OpenPoseBody25, p));
+            serde_json::to_string(&json!({"people": [{"pose_keypoints_2d": k}]})).unwrap() + "\n"
+        })
+        .collect();
+    let no_refit = dir.join("no-refit.ron");
+    std::fs::write(&no_refit, "(refit_anchor: None)").unwrap();
+    let px_off = |extra: &[&str]| {
+        let args: Vec<&str> = base
+            .iter()
+            .copied()
+            .chain(["--fps", "25", "--lag", "0.2"])
+            .chain(extra.iter().copied())
+            .collect();
+        let o = run_with_stdin(&args, &clean);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let cam = camera();
+        let (mut sum, mut count) = (0.0, 0);
+        for l in String::from_utf8(o.stdout).unwrap().lines().skip(1) {
+            let f: Value = serde_json::from_str(l).unwrap();
+            for (j, k) in
+                f["joints_m"].as_array().unwrap().iter().zip(f["keypoints_px"].as_array().unwrap())
+            {
+                let p = nalgebra::Point3::new(
+                    j[0].as_f64().unwrap(),
+                    j[1].as_f64().unwrap(),
+                    j[2].as_f64().unwrap(),
+                );
+                let seen = cam.project(&p).unwrap();
+                sum += (seen.x - k[0].as_f64().unwrap()).hypot(seen.y - k[1].as_f64().unwrap());
+                count += 1;
+            }
+        }
+        sum / count as f64
+    };
+    let (refit, unrefit) = (px_off(&[]), px_off(&["--params", no_refit.to_str().unwrap()]));
+    assert!(refit < 0.5 * unrefit, "{refit:.2} px refit, {unrefit:.2} px without");
+
     // Late while the input is open: after the warm-up and 10 frames more, 15
     // frames have come out, not 20.
     let mut args: Vec<&str> = base.to_vec();
@@ -1470,7 +1513,7 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
     std::fs::write(&input, &text).unwrap();
     let out = dir.join("out.json");
     rejects(
-        &strs(&lift_args(&input, &camera, &out, &["--lag", "0.2"])),
+        &strs(&lift_args(&input, &camera_file, &out, &["--lag", "0.2"])),
         &out,
         "--lag is for streams",
         2,
