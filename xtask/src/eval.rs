@@ -739,15 +739,22 @@ fn evaluate(
                     // Diagnostic: the true lengths, scaled to the supposed depth.
                     return Ok(skeleton::bone_lengths(&v.truth[0]).map(|l| l * scale));
                 }
-                // Per clip, as the command line does: Step 1 from this view alone.
+                // Per clip, as the command line does: Step 1 from this view
+                // alone, and for a stream (`Params::causal`) from its warm-up.
+                let own = match (o.per_clip, params.causal) {
+                    (true, true) => {
+                        let n = pipeline::scene::WARMUP_FRAMES.min(v.inputs(params).len());
+                        &v.inputs(params)[..n]
+                    }
+                    _ => v.inputs(params),
+                };
                 let props = if o.per_clip {
-                    pipeline::recover_proportions(&[[v.inputs(params)]], params)
-                        .map_err(|e| e.to_string())?
+                    pipeline::recover_proportions(&[[own]], params).map_err(|e| e.to_string())?
                 } else {
                     props
                 };
                 let spine = pipeline::spine_length_at_depth(
-                    v.inputs(params),
+                    own,
                     &v.camera,
                     params.supposed_depth_m,
                     params.spine_quantile,
