@@ -742,10 +742,7 @@ fn evaluate(
                 // Per clip, as the command line does: Step 1 from this view
                 // alone, and for a stream (`Params::causal`) from its warm-up.
                 let own = match (o.per_clip, params.causal) {
-                    (true, true) => {
-                        let n = pipeline::scene::WARMUP_FRAMES.min(v.inputs(params).len());
-                        &v.inputs(params)[..n]
-                    }
+                    (true, true) => pipeline::scene::warm_up_of(v.inputs(params)),
                     _ => v.inputs(params),
                 };
                 let props = if o.per_clip {
@@ -836,8 +833,8 @@ fn finish_view(
                 // the keypoint noise of its warm-up.
                 if params.causal {
                     let inputs = view.inputs(params);
-                    let warm_up = &inputs[..pipeline::scene::WARMUP_FRAMES.min(inputs.len())];
-                    let noise = pipeline::scene::keypoint_noise_px(warm_up);
+                    let noise =
+                        pipeline::scene::keypoint_noise_px(pipeline::scene::warm_up_of(inputs));
                     pipeline::refit::refit_clip(
                         &mut v,
                         inputs,

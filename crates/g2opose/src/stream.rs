@@ -117,10 +117,32 @@ struct Tracked {
 }
 
 impl Tracked {
+    /// Lifts the held warm-up `frames`, each at the depth a clip of them
+    /// gives ([`DepthFollower::warm_up`]); the follower goes on from there.
+    fn warm_up(&mut self, frames: &[Pose2]) -> Result<Vec<Frame>, Error> {
+        let depths = self.depth.as_mut().and_then(|f| f.warm_up(frames));
+        frames
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                if let Some(d) = &depths {
+                    self.lifter.set_depth(d[i]);
+                }
+                self.lift_next(f)
+            })
+            .collect()
+    }
+
+    /// The next frame after the warm-up, at the follower's depth.
     fn lift(&mut self, frame: &Pose2) -> Result<Frame, Error> {
         if let Some(d) = self.depth.as_mut().and_then(|f| f.push(frame)) {
             self.lifter.set_depth(d);
         }
+        self.lift_next(frame)
+    }
+
+    /// Lifts `frame` at the depth set, naming its index in an error.
+    fn lift_next(&mut self, frame: &Pose2) -> Result<Frame, Error> {
         let index = self.lifted;
         self.lifted += 1;
         self.lifter
@@ -238,21 +260,10 @@ pub(crate) fn run(
                 ));
             }
             let lag = (o.lag_s * fps).round() as usize;
-            let mut l = Tracked { lifter: l, depth, lifted: frames.len() };
+            let mut l = Tracked { lifter: l, depth, lifted: 0 };
             // The held frames are lifted before the header: with a mounting,
-            // the floor under them sets the scale of the whole stream. Their
-            // depths are a clip's of them; the follower goes on from there.
-            let depths = l.depth.as_mut().and_then(|f| f.warm_up(&frames));
-            let lifted = frames
-                .iter()
-                .enumerate()
-                .map(|(i, f)| {
-                    if let Some(d) = &depths {
-                        l.lifter.set_depth(d[i]);
-                    }
-                    l.lifter.lift(f).map_err(|e| Error::input(path, format!("frame {i}: {e}")))
-                })
-                .collect::<Result<Vec<_>, _>>()?;
+            // the floor under them sets the scale of the whole stream.
+            let lifted = l.warm_up(&frames)?;
             let (scale, k, floor) = lift::choose_scale(
                 &lifted,
                 &frames,

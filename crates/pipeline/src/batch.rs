@@ -81,9 +81,9 @@ fn clip_depths(
         // from the frames so far (the supposed depth before any has one).
         let mut f = crate::scene::DepthFollower::new(camera, lengths_m, params, fps)?;
         let d = params.supposed_depth_m;
-        let w = crate::scene::WARMUP_FRAMES.min(frames.len());
-        let mut out = f.warm_up(&frames[..w]).unwrap_or_else(|| vec![d; w]);
-        out.extend(frames[w..].iter().map(|frame| f.push(frame).unwrap_or(d)));
+        let held = crate::scene::warm_up_of(frames);
+        let mut out = f.warm_up(held).unwrap_or_else(|| vec![d; held.len()]);
+        out.extend(frames[held.len()..].iter().map(|frame| f.push(frame).unwrap_or(d)));
         Some(out)
     } else {
         crate::scene::depth_track(frames, camera, lengths_m, params, fps)
@@ -145,10 +145,7 @@ pub fn reach_legs(
     if thighs_q.is_none() && shins_q.is_none() {
         return Ok(*lengths_m);
     }
-    let frames = match params.causal {
-        true => &frames[..crate::scene::WARMUP_FRAMES.min(frames.len())],
-        false => frames,
-    };
+    let frames = if params.causal { crate::scene::warm_up_of(frames) } else { frames };
     let once = Params {
         both_directions: false,
         thigh_reach_quantile: None,

@@ -875,6 +875,12 @@ pub fn depth_track(
 /// streaming` measures what a stream does.
 pub const WARMUP_FRAMES: usize = 50;
 
+/// A clip's warm-up as a stream of it has it: its first [`WARMUP_FRAMES`]
+/// (all of a shorter clip).
+pub fn warm_up_of<T>(frames: &[T]) -> &[T] {
+    &frames[..WARMUP_FRAMES.min(frames.len())]
+}
+
 /// Whether a frame shows every joint but the Head, the frames whose
 /// [`farthest_depth`] a depth track trusts: a frame that misses a joint leaves
 /// its bone unbound and reaches too far.
@@ -908,8 +914,6 @@ pub struct DepthFollower {
     lengths: [f64; skeleton::NUM_BONES],
     params: crate::Params,
     fps: f64,
-    supposed_depth_m: f64,
-    quantile: f64,
     /// Each frame's farthest depth in the window, newest last.
     far: std::collections::VecDeque<Option<f64>>,
     window: usize,
@@ -941,8 +945,6 @@ impl DepthFollower {
             lengths: *lengths,
             params: params.clone(),
             fps,
-            supposed_depth_m: params.supposed_depth_m,
-            quantile: params.depth_quantile,
             far: std::collections::VecDeque::with_capacity(window),
             window,
             raw: std::collections::VecDeque::with_capacity(weights.len()),
@@ -972,7 +974,7 @@ impl DepthFollower {
             self.seen_body = true;
             self.far.iter_mut().for_each(|f| *f = None);
         }
-        let d = self.supposed_depth_m;
+        let d = self.params.supposed_depth_m;
         let far = (body || !self.seen_body)
             .then(|| farthest_depth(frame, &self.camera, &self.lengths, 0.05 * d, 20.0 * d))
             .flatten();
@@ -982,7 +984,9 @@ impl DepthFollower {
         self.far.push_back(far);
         self.scratch.clear();
         self.scratch.extend(self.far.iter().flatten().copied());
-        if let Some(z) = crate::proportions::quantile_of(&mut self.scratch, self.quantile) {
+        if let Some(z) =
+            crate::proportions::quantile_of(&mut self.scratch, self.params.depth_quantile)
+        {
             self.last = Some(z);
         }
         let z = self.last?;
