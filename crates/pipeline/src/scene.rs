@@ -343,17 +343,21 @@ fn residual_scale(frames: &[crate::Frame], weights: &[f64]) -> Option<f64> {
     let reach = weights.len() - 1;
     let mut r = Vec::new();
     for run in runs(frames) {
-        let poses: Vec<Pose3> = frames[run].iter().filter_map(|f| f.pose).collect();
-        for (i, p) in poses.iter().enumerate() {
-            let (lo, hi) = (i.saturating_sub(reach), (i + reach + 1).min(poses.len()));
+        let relative: Vec<_> = frames[run]
+            .iter()
+            .filter_map(|f| f.pose.as_ref())
+            .map(|q| std::array::from_fn::<_, { skeleton::NUM_JOINTS }, _>(|j| root_relative(q, j)))
+            .collect();
+        for (i, p) in relative.iter().enumerate() {
+            let (lo, hi) = (i.saturating_sub(reach), (i + reach + 1).min(relative.len()));
             for j in 1..skeleton::NUM_JOINTS {
                 let (mut acc, mut total) = (Vector3::zeros(), 0.0);
-                for (k, q) in poses.iter().enumerate().take(hi).skip(lo) {
+                for (k, q) in relative.iter().enumerate().take(hi).skip(lo) {
                     let w = weights[k.abs_diff(i)];
-                    acc += w * (q.positions_m[j] - q.positions_m[0]);
+                    acc += w * q[j];
                     total += w;
                 }
-                r.push(((p.positions_m[j] - p.positions_m[0]) - acc / total).norm());
+                r.push((p[j] - acc / total).norm());
             }
         }
     }
@@ -543,16 +547,42 @@ fn smooth_run(
     lengths: &[f64; skeleton::NUM_BONES],
 ) {
     let poses: Vec<Pose3> = run.iter().filter_map(|f| f.pose).collect();
+    let n = poses.len();
+    // The robust average's inputs, computed once per run and stored joint by
+    // joint: the roots, then each other joint relative to its root.
+    let columns: Vec<Vector3<f64>> = match outlier_m {
+        Some(c) if c > 0.0 => (0..skeleton::NUM_JOINTS)
+            .flat_map(|j| poses.iter().map(move |q| root_relative(q, j)))
+            .collect(),
+        _ => Vec::new(),
+    };
     let reach = weights.len() - 1;
+    let mut w = vec![0.0; weights.len() * 2];
     for (i, f) in run.iter_mut().enumerate() {
         let Some(pose) = &mut f.pose else { continue };
         let lo = i.saturating_sub(reach);
-        let hi = (i + reach + 1).min(poses.len());
+        let hi = (i + reach + 1).min(n);
         let window = (lo..hi).map(|k| (weights[k.abs_diff(i)], &poses[k]));
         pose.positions_m = match outlier_m {
-            Some(c) if c > 0.0 => robust_pose(window, c, lengths),
+            Some(c) if c > 0.0 => {
+                let w = &mut w[..hi - lo];
+                for (w, k) in w.iter_mut().zip(lo..hi) {
+                    *w = weights[k.abs_diff(i)];
+                }
+                let column = |j: usize| &columns[j * n + lo..j * n + hi];
+                robust_pose(w, column, &poses[lo], c, lengths)
+                    .unwrap_or_else(|| weighted_pose(window, lengths))
+            }
             _ => weighted_pose(window, lengths),
         };
+    }
+}
+
+/// A pose's root (`j` 0), or its joint `j` relative to the root.
+fn root_relative(q: &Pose3, j: usize) -> Vector3<f64> {
+    match j {
+        0 => q.positions_m[0].coords,
+        _ => q.positions_m[j] - q.positions_m[0],
     }
 }
 
@@ -560,37 +590,42 @@ fn smooth_run(
 const ROBUST_ITERATIONS: usize = 3;
 
 /// [`weighted_pose`] with each joint's average (the root's, and each other
-/// joint's relative to the root) made robust: from the plain average, each
-/// pose's weight for the joint is divided by `1 + (r / c)^2`, `r` its distance
-/// from the current average, [`ROBUST_ITERATIONS`] times.
+/// joint's relative to the root, [`root_relative`]) made robust: from the
+/// plain average, each pose's weight for the joint is divided by
+/// `1 + (r / c)^2`, `r` its distance from the current average,
+/// [`ROBUST_ITERATIONS`] times. `weights` are the window's poses' weights,
+/// `column(j)` their values of joint `j`, and `first` the window's first pose
+/// (for a degenerate bone direction); `None` when the weights sum to zero.
 fn robust_pose<'a>(
-    window: impl Iterator<Item = (f64, &'a Pose3)> + Clone,
+    weights: &[f64],
+    column: impl Fn(usize) -> &'a [Vector3<f64>],
+    first: &Pose3,
     c: f64,
     lengths: &[f64; skeleton::NUM_BONES],
-) -> [Point3<f64>; skeleton::NUM_JOINTS] {
-    let relative = |q: &Pose3, j: usize| match j {
-        0 => q.positions_m[0].coords,
-        _ => q.positions_m[j] - q.positions_m[0],
-    };
-    let Some((_, &first)) = window.clone().next() else {
-        return [Point3::origin(); skeleton::NUM_JOINTS];
-    };
+) -> Option<[Point3<f64>; skeleton::NUM_JOINTS]> {
+    // Generic over the weight, so that it inlines into the loop.
+    fn mean(
+        weights: &[f64],
+        ys: &[Vector3<f64>],
+        weight: impl Fn(&Vector3<f64>) -> f64,
+    ) -> Option<Vector3<f64>> {
+        let (mut acc, mut total) = (Vector3::zeros(), 0.0);
+        for (w, y) in weights.iter().zip(ys) {
+            let w = w * weight(y);
+            acc += w * y;
+            total += w;
+        }
+        (total > 0.0).then(|| acc / total)
+    }
+    // `1 / (1 + (r / c)^2)` as `c^2 / (c^2 + r^2)`: one division, no root.
+    let c2 = c * c;
     let mut average = [Vector3::zeros(); skeleton::NUM_JOINTS];
     for (j, a) in average.iter_mut().enumerate() {
-        let mean = |weight: &dyn Fn(&Vector3<f64>) -> f64| {
-            let (mut acc, mut total) = (Vector3::zeros(), 0.0);
-            for (w, q) in window.clone() {
-                let y = relative(q, j);
-                let w = w * weight(&y);
-                acc += w * y;
-                total += w;
-            }
-            (total > 0.0).then(|| acc / total)
-        };
-        let Some(mut m) = mean(&|_| 1.0) else { return weighted_pose(window, lengths) };
+        let ys = column(j);
+        let mut m = mean(weights, ys, |_| 1.0)?;
         for _ in 0..ROBUST_ITERATIONS {
             let at = m;
-            m = mean(&|y| 1.0 / (1.0 + ((y - at).norm() / c).powi(2))).unwrap_or(at);
+            m = mean(weights, ys, |y| c2 / (c2 + (y - at).norm_squared())).unwrap_or(at);
         }
         *a = m;
     }
@@ -598,8 +633,8 @@ fn robust_pose<'a>(
     for (s, a) in smoothed.iter_mut().zip(&average).skip(1) {
         *s = Point3::from(average[0] + a);
     }
-    to_lengths(&mut smoothed, &first, lengths);
-    smoothed
+    to_lengths(&mut smoothed, first, lengths);
+    Some(smoothed)
 }
 
 /// The weighted average of the root and of the root-relative joints of the
