@@ -52,8 +52,17 @@ impl Camera {
 
     /// The pixel of a point in the camera frame, or `None` if the point is not in
     /// front of the camera (`z <= 0`).
+    ///
+    /// The pixel of [`Camera::project_with_jacobian`], to the bit, without
+    /// the Jacobian's arithmetic.
     pub fn project(&self, point_in_camera: &Point3<f64>) -> Option<Point2<f64>> {
-        self.project_with_jacobian(point_in_camera).map(|(p, _)| p)
+        let p = point_in_camera;
+        if p.z.is_nan() || p.z <= 0.0 {
+            return None;
+        }
+        let iz = 1.0 / p.z;
+        let normalized = Point2::new(p.x * iz, p.y * iz);
+        Some(self.intrinsics.to_pixel(&self.distortion.distort(&normalized)))
     }
 
     /// The pixel and its Jacobian `d pixel / d point` (2x3), or `None` for

@@ -53,8 +53,27 @@ impl Distortion {
     }
 
     /// The distorted point of an ideal normalized point.
+    ///
+    /// The same expressions as [`Distortion::distort_with_jacobian`]'s point,
+    /// so the two agree to the bit, without the Jacobian's arithmetic.
     pub fn distort(&self, p: &Point2<f64>) -> Point2<f64> {
-        self.distort_with_jacobian(p).0
+        let (x, y) = (p.x, p.y);
+        match *self {
+            Distortion::None => *p,
+            Distortion::H36m { radial: [k1, k2, k3], tangential: [p1, p2] } => {
+                let r2 = x * x + y * y;
+                let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+                let s = radial + (p1 * x + p2 * y);
+                Point2::new(x * s + p1 * r2, y * s + p2 * r2)
+            }
+            Distortion::BrownConrady { radial: [k1, k2, k3], tangential: [p1, p2] } => {
+                let r2 = x * x + y * y;
+                let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+                let xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+                let yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+                Point2::new(xd, yd)
+            }
+        }
     }
 
     /// The distorted point and the Jacobian `d(xd, yd) / d(x, y)`.

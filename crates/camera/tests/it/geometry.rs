@@ -71,6 +71,22 @@ proptest! {
         prop_assert!((back - p).norm() < 1e-10, "{p} -> {back}");
     }
 
+    /// The pixel alone is the pixel of the projection with its Jacobian, to
+    /// the bit, for every lens model (the optimizer evaluates trial steps
+    /// with the one and linearizes with the other).
+    #[test]
+    fn the_pixel_alone_is_the_pixel_with_its_jacobian(k in 0usize..3, x in -1.5..1.5f64, y in -1.5..1.5f64, z in -1.0..8.0f64) {
+        let camera = cameras()[k];
+        let p = Point3::new(x, y, z);
+        let alone = camera.project(&p);
+        let with = camera.project_with_jacobian(&p).map(|(px, _)| px);
+        prop_assert_eq!(alone.map(|q| [q.x.to_bits(), q.y.to_bits()]), with.map(|q| [q.x.to_bits(), q.y.to_bits()]));
+        let n = Point2::new(x / 2.0, y / 2.0);
+        let d = *camera.distortion();
+        let (a, (b, _)) = (d.distort(&n), d.distort_with_jacobian(&n));
+        prop_assert_eq!([a.x.to_bits(), a.y.to_bits()], [b.x.to_bits(), b.y.to_bits()]);
+    }
+
     #[test]
     fn projection_jacobian_matches_central_differences(k in 0usize..3, x in -1.5..1.5f64, y in -1.5..1.5f64, z in 1.0..8.0f64) {
         let camera = cameras()[k];
