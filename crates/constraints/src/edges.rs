@@ -100,6 +100,26 @@ impl Edge for Reprojection {
         }
         Derivatives::Analytic
     }
+    fn residual_and_jacobians(
+        &self,
+        v: &Vertices<'_>,
+        out: &mut [f64],
+        jac: &mut Jacobians<'_>,
+    ) -> Derivatives {
+        out.fill(0.0);
+        if let Some((obs, _)) = self.observed {
+            let (p, clamped) = Self::clamped(&point(v, self.vertex[0]));
+            if let Some((px, mut j)) = self.camera.project_with_jacobian(&p) {
+                out[0] = px.x - obs.x;
+                out[1] = px.y - obs.y;
+                if clamped {
+                    j.column_mut(2).fill(0.0);
+                }
+                jac.set(0, &j);
+            }
+        }
+        Derivatives::Analytic
+    }
     fn information(&self) -> Information<'_> {
         Information::Scalar(self.observed.map_or(0.0, |(_, c)| c * self.weight))
     }
@@ -142,6 +162,20 @@ impl Edge for BoneLength {
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
         let d = point(v, self.vertices[0]) - point(v, self.vertices[1]);
         let u = d / d.norm().max(1e-12);
+        jac.vertex_mut(0).copy_from_slice(u.as_slice());
+        jac.vertex_mut(1).copy_from_slice((-u).as_slice());
+        Derivatives::Analytic
+    }
+    fn residual_and_jacobians(
+        &self,
+        v: &Vertices<'_>,
+        out: &mut [f64],
+        jac: &mut Jacobians<'_>,
+    ) -> Derivatives {
+        let d = point(v, self.vertices[0]) - point(v, self.vertices[1]);
+        let n = d.norm();
+        out[0] = n - self.length;
+        let u = d / n.max(1e-12);
         jac.vertex_mut(0).copy_from_slice(u.as_slice());
         jac.vertex_mut(1).copy_from_slice((-u).as_slice());
         Derivatives::Analytic
@@ -241,6 +275,19 @@ impl Edge for DepthOrder {
         jac.vertex_mut(1)[2] = -de;
         Derivatives::Analytic
     }
+    fn residual_and_jacobians(
+        &self,
+        v: &Vertices<'_>,
+        out: &mut [f64],
+        jac: &mut Jacobians<'_>,
+    ) -> Derivatives {
+        let x = self.r * (point(v, self.vertices[0]).z - point(v, self.vertices[1]).z);
+        let (e, de) = self.loss.residual(x);
+        out[0] = e;
+        jac.vertex_mut(0)[2] = de * self.r;
+        jac.vertex_mut(1)[2] = -(de * self.r);
+        Derivatives::Analytic
+    }
     fn information(&self) -> Information<'_> {
         Information::Scalar(self.weight)
     }
@@ -290,6 +337,18 @@ impl Edge for AxisOrder {
         jac.vertex_mut(1).copy_from_slice((self.axis * -de).as_slice());
         Derivatives::Analytic
     }
+    fn residual_and_jacobians(
+        &self,
+        v: &Vertices<'_>,
+        out: &mut [f64],
+        jac: &mut Jacobians<'_>,
+    ) -> Derivatives {
+        let (e, de) = self.loss.residual(self.x(v));
+        out[0] = e;
+        jac.vertex_mut(0).copy_from_slice((self.axis * de).as_slice());
+        jac.vertex_mut(1).copy_from_slice((self.axis * -de).as_slice());
+        Derivatives::Analytic
+    }
     fn information(&self) -> Information<'_> {
         Information::Scalar(self.weight)
     }
@@ -322,6 +381,19 @@ impl SquareToAxis {
     fn x(&self, v: &Vertices<'_>) -> f64 {
         self.axis.dot(&(point(v, self.vertices[0]) - point(v, self.vertices[1])))
     }
+
+    /// The two rows' Jacobians from the two sides' derivatives: row-major,
+    /// one row per side.
+    fn write_jacobians(&self, d0: f64, d1: f64, jac: &mut Jacobians<'_>) -> Derivatives {
+        for (k, sign) in [(0, 1.0), (1, -1.0)] {
+            let block = jac.vertex_mut(k);
+            for c in 0..3 {
+                block[c] = sign * d0 * self.axis[c];
+                block[3 + c] = sign * d1 * self.axis[c];
+            }
+        }
+        Derivatives::Analytic
+    }
 }
 
 impl Edge for SquareToAxis {
@@ -338,16 +410,18 @@ impl Edge for SquareToAxis {
     }
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
         let x = self.x(v);
-        let (d0, d1) = (self.loss.residual(x).1, -self.loss.residual(-x).1);
-        // Row-major, one row per side.
-        for (k, sign) in [(0, 1.0), (1, -1.0)] {
-            let block = jac.vertex_mut(k);
-            for c in 0..3 {
-                block[c] = sign * d0 * self.axis[c];
-                block[3 + c] = sign * d1 * self.axis[c];
-            }
-        }
-        Derivatives::Analytic
+        self.write_jacobians(self.loss.residual(x).1, -self.loss.residual(-x).1, jac)
+    }
+    fn residual_and_jacobians(
+        &self,
+        v: &Vertices<'_>,
+        out: &mut [f64],
+        jac: &mut Jacobians<'_>,
+    ) -> Derivatives {
+        let x = self.x(v);
+        let ((e0, d0), (e1, d1)) = (self.loss.residual(x), self.loss.residual(-x));
+        (out[0], out[1]) = (e0, e1);
+        self.write_jacobians(d0, -d1, jac)
     }
     fn information(&self) -> Information<'_> {
         Information::Scalar(self.weight)

@@ -65,6 +65,22 @@ pub trait Edge: Any + Send + Sync + std::fmt::Debug {
     /// optimizer use central differences instead.
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives;
 
+    /// Writes the residual and the Jacobians together, as [`Edge::residual`]
+    /// and [`Edge::jacobians`] would: the optimizer's linearization calls this,
+    /// so that an edge whose two share work (a projection and its derivative)
+    /// can do it once. The residual must be the one [`Edge::residual`] writes,
+    /// to the bit: the optimizer evaluates trial steps with that alone.
+    /// Default: the two calls.
+    fn residual_and_jacobians(
+        &self,
+        v: &Vertices<'_>,
+        out: &mut [f64],
+        jac: &mut Jacobians<'_>,
+    ) -> Derivatives {
+        self.residual(v, out);
+        self.jacobians(v, jac)
+    }
+
     /// The information matrix `Omega` (symmetric positive semi-definite).
     /// Default: the identity.
     fn information(&self) -> Information<'_> {

@@ -59,6 +59,27 @@ impl Kernel {
     }
 }
 
+/// `rho'(s)` of an optional kernel alone, equal to the second value of
+/// [`robustify`] to the bit: for a linearization whose cost is known.
+pub(crate) fn robust_weight(kernel: Option<&Kernel>, s: f64) -> f64 {
+    match kernel {
+        None => 1.0,
+        Some(Kernel::Huber { delta }) => {
+            if s <= delta * delta {
+                1.0
+            } else {
+                delta / s.sqrt()
+            }
+        }
+        Some(Kernel::Cauchy { delta }) => 1.0 / (1.0 + s / (delta * delta)),
+        Some(Kernel::GemanMcClure { delta }) => {
+            let d2 = delta * delta;
+            let den = d2 + s;
+            d2 * d2 / (den * den)
+        }
+    }
+}
+
 /// `(rho(s), rho'(s))` of an optional kernel; `None` is the plain square.
 pub(crate) fn robustify(kernel: Option<&Kernel>, s: f64) -> (f64, f64) {
     match kernel {

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use crate::edge::{Derivatives, Jacobians, Vertices};
 use crate::error::{Error, NonFiniteKind};
 use crate::graph::Graph;
-use crate::kernel::robustify;
+use crate::kernel::{robust_weight, robustify};
 use crate::linear::{Backend, Block, BlockPattern, DENSE_MAX_DIM, LinearSolver, LinearSolverKind};
 use crate::vertex::DynVertex;
 
@@ -235,10 +235,10 @@ pub struct Workspace {
     pairs: Vec<Pair>,
     /// Relevant edges (touching at least one free vertex).
     active_edges: Vec<u32>,
-    blocks: Vec<f64>,
+    pub(crate) blocks: Vec<f64>,
     diag_pos: Vec<usize>,
-    diag: Vec<f64>,
-    gradient: Vec<f64>,
+    pub(crate) diag: Vec<f64>,
+    pub(crate) gradient: Vec<f64>,
     /// `blocks`, `diag` and `gradient` at the state before an LM trial step,
     /// swapped back when the step is rejected instead of linearizing again.
     saved: [Vec<f64>; 3],
@@ -552,7 +552,8 @@ impl Workspace {
                             Some((new_chi2, new_cost))
                         } else {
                             self.swap_system();
-                            let l = self.linearize(graph, iteration).ok();
+                            let known = Some((new_chi2, new_cost));
+                            let l = self.linearize_at(graph, iteration, known).ok();
                             if l.is_none() {
                                 // A non-finite Jacobian: the step is rejected after all.
                                 self.swap_system();
@@ -916,6 +917,19 @@ impl Workspace {
         graph: &Graph,
         iteration: usize,
     ) -> Result<(f64, f64), Error> {
+        self.linearize_at(graph, iteration, None)
+    }
+
+    /// [`Workspace::linearize`] at a state whose `(chi2, cost)` a trial has
+    /// just summed over the same edges in the same order ([`Workspace::cost`]),
+    /// when `known`: the kernels' `rho` is not evaluated again, only their
+    /// weights, and `known` is returned as it is (the same numbers to the bit).
+    pub(crate) fn linearize_at(
+        &mut self,
+        graph: &Graph,
+        iteration: usize,
+        known: Option<(f64, f64)>,
+    ) -> Result<(f64, f64), Error> {
         self.blocks.fill(0.0);
         self.gradient.fill(0.0);
         let mut chi2 = 0.0;
@@ -931,13 +945,14 @@ impl Workspace {
             let vertices = Vertices::new(&graph.values);
 
             let (r, wr) = (&mut self.residual[..dim], &mut self.weighted[..dim]);
-            let Some(s) = weighted_residual(edge, &vertices, r, wr) else {
+            let jac = &mut self.jacobian[..jac_len];
+            jac.fill(0.0);
+            let mut jacobians = Jacobians { data: jac, offsets: offs, dims, rows: dim };
+            let derivs = edge.residual_and_jacobians(&vertices, r, &mut jacobians);
+            let Some(s) = weight_residual(edge, r, wr) else {
                 return Err(Error::NonFinite { edge: e, iteration, what: NonFiniteKind::Residual });
             };
             let jac = &mut self.jacobian[..jac_len];
-            jac.fill(0.0);
-            let derivs = edge
-                .jacobians(&vertices, &mut Jacobians { data: jac, offsets: offs, dims, rows: dim });
             if derivs == Derivatives::Numeric {
                 numeric_jacobians(
                     edge,
@@ -954,9 +969,15 @@ impl Workspace {
             }
 
             let info = edge.information();
-            let (rho, weight) = robustify(graph.kernels[e].as_ref(), s);
-            chi2 += s;
-            cost += rho;
+            let kernel = graph.kernels[e].as_ref();
+            let weight = if known.is_some() {
+                robust_weight(kernel, s)
+            } else {
+                let (rho, weight) = robustify(kernel, s);
+                chi2 += s;
+                cost += rho;
+                weight
+            };
 
             // weight * Omega * J for every free vertex of the edge. The diagonal
             // kinds of information scale rows; a full one multiplies.
@@ -1014,7 +1035,7 @@ impl Workspace {
             *d = self.blocks[p];
         }
         self.backend.load(&self.blocks);
-        Ok((chi2, cost))
+        Ok(known.unwrap_or((chi2, cost)))
     }
 }
 
@@ -1118,6 +1139,16 @@ fn weighted_residual<E: crate::edge::Edge + ?Sized>(
     wr: &mut [f64],
 ) -> Option<f64> {
     edge.residual(vertices, r);
+    weight_residual(edge, r, wr)
+}
+
+/// Writes `Omega r` into `wr` for `edge`'s residual `r`, and returns
+/// `r^T Omega r`; `None` if a residual is not finite.
+fn weight_residual<E: crate::edge::Edge + ?Sized>(
+    edge: &E,
+    r: &[f64],
+    wr: &mut [f64],
+) -> Option<f64> {
     if r.iter().any(|x| !x.is_finite()) {
         return None;
     }

@@ -86,6 +86,94 @@ pub fn check_jacobians<E: Edge + ?Sized>(
     Ok(true)
 }
 
+/// Where an edge's [`Edge::residual_and_jacobians`] differs from its
+/// [`Edge::residual`] and [`Edge::jacobians`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CombinedMismatch {
+    /// `"residual"`, `"jacobian"` or `"derivatives"` (one says analytic, the
+    /// other numeric).
+    pub what: &'static str,
+    /// The entry: residual row, or index in the edge's Jacobian storage.
+    pub index: usize,
+    /// The value from the separate calls.
+    pub separate: f64,
+    /// The value from the combined call.
+    pub combined: f64,
+}
+
+impl std::fmt::Display for CombinedMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} [{}]: separate {} vs combined {}",
+            self.what, self.index, self.separate, self.combined
+        )
+    }
+}
+
+/// Checks that `edge`'s [`Edge::residual_and_jacobians`] writes, to the bit,
+/// the residual of [`Edge::residual`] and the Jacobians of
+/// [`Edge::jacobians`] at the current values of `graph`'s vertices (the
+/// optimizer evaluates trial steps with the one and linearizes with the
+/// other). Jacobian entries are compared only where the edge is analytic.
+///
+/// # Errors
+///
+/// The first entry that differs.
+///
+/// # Panics
+///
+/// If the edge names a vertex not in `graph`.
+pub fn check_combined<E: Edge + ?Sized>(edge: &E, graph: &Graph) -> Result<(), CombinedMismatch> {
+    let dim = edge.dim();
+    let mut offs = vec![0usize];
+    let mut dims = Vec::new();
+    for id in edge.vertices() {
+        let d = graph.values[id.index()].dim();
+        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
+        dims.push(d);
+    }
+    let len = offs.last().copied().unwrap_or(0);
+    let vertices = Vertices::new(&graph.values);
+    let (mut r1, mut j1) = (vec![0.0; dim], vec![0.0; len]);
+    edge.residual(&vertices, &mut r1);
+    let d1 = edge.jacobians(
+        &vertices,
+        &mut Jacobians { data: &mut j1, offsets: &offs, dims: &dims, rows: dim },
+    );
+    let (mut r2, mut j2) = (vec![0.0; dim], vec![0.0; len]);
+    let d2 = edge.residual_and_jacobians(
+        &vertices,
+        &mut r2,
+        &mut Jacobians { data: &mut j2, offsets: &offs, dims: &dims, rows: dim },
+    );
+    let differs = |a: f64, b: f64| a.to_bits() != b.to_bits();
+    if let Some(i) = (0..dim).find(|&i| differs(r1[i], r2[i])) {
+        return Err(CombinedMismatch {
+            what: "residual",
+            index: i,
+            separate: r1[i],
+            combined: r2[i],
+        });
+    }
+    if d1 != d2 {
+        let code = |d: Derivatives| if d == Derivatives::Analytic { 0.0 } else { 1.0 };
+        let (separate, combined) = (code(d1), code(d2));
+        return Err(CombinedMismatch { what: "derivatives", index: 0, separate, combined });
+    }
+    if d1 == Derivatives::Analytic
+        && let Some(i) = (0..len).find(|&i| differs(j1[i], j2[i]))
+    {
+        return Err(CombinedMismatch {
+            what: "jacobian",
+            index: i,
+            separate: j1[i],
+            combined: j2[i],
+        });
+    }
+    Ok(())
+}
+
 /// Where an edge's [`Edge::second_order`] disagrees with central differences.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SecondOrderMismatch {

@@ -98,6 +98,44 @@ proptest::proptest! {
 }
 
 proptest::proptest! {
+    /// A linearization at a state whose cost a trial has just summed
+    /// (`Workspace::linearize_at` with it known) evaluates only the kernels'
+    /// weights, and builds the same system, to the bit, as one that sums the
+    /// cost again; each kernel's weight alone is its `rho'` to the bit.
+    #[test]
+    fn a_linearization_at_a_known_cost_builds_the_same_system(
+        seed in 0u64..1000,
+        noise in 0.0f64..0.5,
+        kernel in 0usize..4,
+        s in 0.0f64..1.0,
+    ) {
+        use crate::kernel::{Kernel, robust_weight, robustify};
+        let kernel = [
+            None,
+            Some(Kernel::Huber { delta: 0.01 }),
+            Some(Kernel::Cauchy { delta: 0.01 }),
+            Some(Kernel::GemanMcClure { delta: 0.01 }),
+        ][kernel];
+        let s = s * s * 1e-2;
+        proptest::prop_assert_eq!(
+            robust_weight(kernel.as_ref(), s).to_bits(),
+            robustify(kernel.as_ref(), s).1.to_bits()
+        );
+        let mut p = crate::testing::point_tree(15, noise, seed);
+        for e in 0..p.graph.edge_count() {
+            p.graph.set_kernel(crate::EdgeId::from_index(e), kernel);
+        }
+        let mut a = Workspace::new(&p.graph, LinearSolver::Auto).unwrap();
+        let mut b = Workspace::new(&p.graph, LinearSolver::Auto).unwrap();
+        let summed = a.linearize(&p.graph, 0).unwrap();
+        let known = b.linearize_at(&p.graph, 0, Some(summed)).unwrap();
+        proptest::prop_assert_eq!(known, summed);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        proptest::prop_assert_eq!(bits(&a.blocks), bits(&b.blocks));
+        proptest::prop_assert_eq!(bits(&a.gradient), bits(&b.gradient));
+        proptest::prop_assert_eq!(bits(&a.diag), bits(&b.diag));
+    }
+
     /// `curvature_floor` is `k` times `step^T H step / |step|^2` for the step
     /// solved at `lambda`: checked on diagonal systems, where that is known
     /// in closed form.

@@ -1,11 +1,12 @@
 //! Every edge's analytic Jacobian agrees with central differences, also near
-//! the knees of the softplus losses.
+//! the knees of the softplus losses, and its combined residual and Jacobians
+//! equal the separate ones to the bit.
 
 use constraints::{
     AxisOrder, BoneLength, DepthOrder, LegSuppression, Reprojection, ShoulderHipParallel, Softplus,
     SquareToAxis,
 };
-use graphopt::testing::{check_jacobians, check_second_order};
+use graphopt::testing::{check_combined, check_jacobians, check_second_order};
 use graphopt::{Edge, Graph, VertexId};
 use nalgebra::{Point2, Vector3};
 use proptest::prelude::*;
@@ -26,7 +27,8 @@ fn check<E: Edge>(edge: &E, graph: &Graph) -> Result<(), TestCaseError> {
         Ok(true) => Ok(()),
         Ok(false) => Err(TestCaseError::fail(format!("{edge:?} is not analytic"))),
         Err(m) => Err(TestCaseError::fail(format!("{edge:?}: {m}"))),
-    }
+    }?;
+    check_combined(edge, graph).map_err(|m| TestCaseError::fail(format!("{edge:?}: {m}")))
 }
 
 proptest! {

@@ -2,7 +2,10 @@
 
 use graphopt::edges::{EdgeSe2, EdgeSe2Prior, EdgeSe3, EdgeSe3Prior};
 use graphopt::math::{Matrix3, Matrix6, Vector3};
-use graphopt::testing::{DistanceEdge, JacobianMismatch, PerspectiveEdge, check_jacobians};
+use graphopt::testing::{
+    CombinedMismatch, DistanceEdge, JacobianMismatch, PerspectiveEdge, check_combined,
+    check_jacobians,
+};
 use graphopt::{Derivatives, Edge, Graph, Jacobians, Se2, VertexId, Vertices};
 use proptest::prelude::*;
 
@@ -14,6 +17,9 @@ fn check<E: Edge>(edge: &E, graph: &Graph) {
         Ok(true) => {}
         Ok(false) => panic!("{edge:?} has no analytic jacobian"),
         Err(m) => panic!("{edge:?}: {m}"),
+    }
+    if let Err(m) = check_combined(edge, graph) {
+        panic!("{edge:?}: {m}");
     }
 }
 
@@ -126,4 +132,45 @@ fn numeric_opt_in_is_reported() {
     let mut g = Graph::new();
     let i = g.add_vertex(Se2::new(0.0, 0.0, 0.3));
     assert_eq!(check_jacobians(&Numeric([i]), &g, 1e-6), Ok(false));
+}
+
+/// An edge whose combined call writes another residual than its own
+/// `residual` is caught, entry and values named.
+#[test]
+fn a_combined_call_that_differs_is_reported() {
+    #[derive(Debug)]
+    struct Drifting([VertexId; 1]);
+    impl Edge for Drifting {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn vertices(&self) -> &[VertexId] {
+            &self.0
+        }
+        fn residual(&self, v: &Vertices<'_>, out: &mut [f64]) {
+            out[0] = v.get::<Vector3<f64>>(self.0[0]).x;
+        }
+        fn jacobians(&self, _: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
+            jac.vertex_mut(0)[0] = 1.0;
+            Derivatives::Analytic
+        }
+        fn residual_and_jacobians(
+            &self,
+            v: &Vertices<'_>,
+            out: &mut [f64],
+            jac: &mut Jacobians<'_>,
+        ) -> Derivatives {
+            // Rounded differently: one ulp away.
+            out[0] = v.get::<Vector3<f64>>(self.0[0]).x * (1.0 + f64::EPSILON);
+            self.jacobians(v, jac)
+        }
+    }
+    let mut g = Graph::new();
+    let i = g.add_vertex(Vector3::new(1.5, 0.0, 0.0));
+    let err: CombinedMismatch = check_combined(&Drifting([i]), &g).unwrap_err();
+    assert_eq!((err.what, err.index, err.separate), ("residual", 0, 1.5));
+    assert!(err.combined > 1.5);
+    // The default combined call is the separate ones.
+    let j = g.add_vertex(Vector3::new(0.0, 1.0, 2.0));
+    assert_eq!(check_combined(&DistanceEdge::new(i, j, 1.0, 2.0), &g), Ok(()));
 }
