@@ -830,11 +830,11 @@ fn finish_view(
                 let mut v: Vec<pipeline::Frame> = out.iter().filter_map(|f| s.push(*f)).collect();
                 v.extend(s.finish());
                 // A stream refits each frame as it leaves the smoothing, with
-                // the keypoint noise of its warm-up.
+                // the keypoint noise of its warm-up's raw 2D.
                 if params.causal {
                     let inputs = view.inputs(params);
-                    let noise =
-                        pipeline::scene::keypoint_noise_px(pipeline::scene::warm_up_of(inputs));
+                    let warm_up = pipeline::scene::warm_up_of(&view.raw);
+                    let noise = pipeline::scene::keypoint_noise_px(warm_up);
                     pipeline::refit::refit_clip(
                         &mut v,
                         inputs,

@@ -6,9 +6,11 @@
 //! pose can be lifted, so the first `warmup` frames with a person are held, Step 1
 //! runs over them, and from then on every frame is lifted and written on arrival.
 //! The output is the streaming lifter's (no whole-clip smoothing, which would need
-//! the future), its legs' reach measured on the warm-up (`pipeline::reach_legs`)
-//! and its Waist following the person's depth from the frames so far
-//! (`pipeline::scene::DepthFollower`).
+//! the future), its legs' reach measured on the warm-up (`pipeline::reach_legs`),
+//! its Waist following the person's depth from the frames so far
+//! (`pipeline::scene::DepthFollower`), and, where the warm-up's 2D jitters,
+//! each frame's keypoints smoothed over the frames before it
+//! (`pipeline::scene::KeypointFollower`).
 
 use std::collections::VecDeque;
 use std::io::{BufRead, Write};
@@ -16,7 +18,7 @@ use std::path::Path;
 
 use camera::Camera;
 use pipeline::refit::Refitter;
-use pipeline::scene::{DepthFollower, FixedLag};
+use pipeline::scene::{DepthFollower, FixedLag, KeypointFollower};
 use pipeline::{Frame, Lifter, Params, bone_lengths};
 use serde_json::json;
 use skeleton::{HeadPoint, Joint, Layout, Pose2};
@@ -108,10 +110,12 @@ impl Emitter {
 }
 
 /// The streaming lifter with its depth follower (where the parameters track
-/// the depth): each frame's Waist held at the depth the frames so far give.
+/// the depth): each frame's Waist held at the depth the frames so far give;
+/// and, for jittery 2D, its keypoint smoothing over the frames so far.
 struct Tracked {
     lifter: Lifter,
     depth: Option<DepthFollower>,
+    keypoints: Option<KeypointFollower>,
     /// Frames lifted so far, the warm-up's included.
     lifted: usize,
 }
@@ -133,8 +137,12 @@ impl Tracked {
             .collect()
     }
 
-    /// The next frame after the warm-up, at the follower's depth.
-    fn lift(&mut self, frame: &Pose2) -> Result<Frame, Error> {
+    /// The next frame after the warm-up, its keypoints smoothed first where
+    /// the stream's are (in place), at the follower's depth.
+    fn lift(&mut self, frame: &mut Pose2) -> Result<Frame, Error> {
+        if let Some(k) = self.keypoints.as_mut() {
+            k.push(frame);
+        }
         if let Some(d) = self.depth.as_mut().and_then(|f| f.push(frame)) {
             self.lifter.set_depth(d);
         }
@@ -235,11 +243,27 @@ pub(crate) fn run(
                 }
                 continue;
             }
+            // Jittery 2D is smoothed over the frames so far, the warm-up's
+            // too, as they arrive (measured on the warm-up's raw 2D, whose
+            // noise also weighs the refit).
+            let fps = o.fps.unwrap_or(lift::ASSUMED_FPS);
+            let raw: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
+            let noise = pipeline::scene::keypoint_noise_px(&raw);
+            let (mut keypoints, smoothing) =
+                pipeline::scene::follow_keypoints(&raw, fps, &o.params);
+            if let Some(k) = keypoints.as_mut() {
+                held.iter_mut().for_each(|(f, _)| k.push(f));
+            }
+            if let (Some(sigma), Some(jitter)) = (smoothing.sigma_s, smoothing.jitter_px) {
+                note(format!(
+                    "the 2D jitters by {jitter:.1} px from frame to frame in the warm-up: each frame's keypoints smoothed over the {:.2} s before it (keypoint_smoothing_s {sigma})",
+                    2.0 * sigma
+                ));
+            }
             // Step 1 over the held frames, then the header line.
             let frames: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
             let (proportions, spine) =
                 lift::step1(path, &frames, &pinhole, &o.params, false, None, &mut *note)?;
-            let fps = o.fps.unwrap_or(lift::ASSUMED_FPS);
             // The legs' reach over the warm-up, as a clip of it.
             let lengths = pipeline::reach_legs(
                 &pinhole,
@@ -252,15 +276,15 @@ pub(crate) fn run(
             let l = Lifter::new(pinhole, lengths, o.params.clone())
                 .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
             let depth = DepthFollower::new(&pinhole, &lengths, &o.params, fps);
-            if (depth.is_some() || o.lag_s > 0.0) && o.fps.is_none() {
+            if (depth.is_some() || o.lag_s > 0.0 || keypoints.is_some()) && o.fps.is_none() {
                 note(format!(
-                    "the stream gives no frame rate: its windows in seconds (the depth over {} s, the lag) assume {} frames per second (--fps)",
+                    "the stream gives no frame rate: its windows in seconds (the depth over {} s, the lag, any keypoint smoothing) assume {} frames per second (--fps)",
                     o.params.depth_window_s,
                     lift::ASSUMED_FPS
                 ));
             }
             let lag = (o.lag_s * fps).round() as usize;
-            let mut l = Tracked { lifter: l, depth, lifted: 0 };
+            let mut l = Tracked { lifter: l, depth, keypoints, lifted: 0 };
             // The held frames are lifted before the header: with a mounting,
             // the floor under them sets the scale of the whole stream.
             let lifted = l.warm_up(&frames)?;
@@ -302,7 +326,6 @@ pub(crate) fn run(
                 held.len()
             ));
             let smoother = (lag > 0).then(|| {
-                let noise = pipeline::scene::keypoint_noise_px(&frames);
                 let refit = Refitter::new(&pinhole, &lengths, &o.params, noise);
                 (FixedLag::new(fps, o.params.clip_smoothing_s, lag, lengths), refit)
             });
@@ -316,9 +339,9 @@ pub(crate) fn run(
             lifter = Some((l, e));
             continue;
         }
-        let Some((f, raw)) = undistorted else { break };
+        let Some((mut f, raw)) = undistorted else { break };
         if let Some((l, e)) = lifter.as_mut() {
-            let lifted = l.lift(&f)?;
+            let lifted = l.lift(&mut f)?;
             if !e.push(&mut out, lifted, (f, raw))? {
                 return Ok(e.written);
             }

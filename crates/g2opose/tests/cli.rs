@@ -1364,6 +1364,98 @@ fn a_stream_follows_a_person_walking_up_to_the_camera() {
 /// than without the refit; at the end of the input the held frames come out
 /// too, every frame once and in order. A file is a whole clip: `--lag` there, or a
 /// negative lag, is a usage error.
+/// A stream whose 2D jitters (6 px, a detector on a small image) has each
+/// frame's keypoints smoothed over the frames before it as they arrive, and
+/// says so; nothing is written late, the output's keypoints are still the
+/// input's, and the lift is steadier than with the smoothing switched off.
+/// A clean stream is not smoothed.
+#[test]
+fn a_jittery_stream_is_smoothed_over_the_frames_before_each() {
+    let dir = scratch("stream-jitter");
+    let camera_file = dir.join("camera.ron");
+    std::fs::write(&camera_file, CAMERA_RON).unwrap();
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut noise = move || {
+        // The sum of four uniforms, centred: about a standard deviation of 0.58.
+        (0..4)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .sum::<f64>()
+            * 6.0
+            / 0.58
+    };
+    let n = 150;
+    let frames = |jitter: &mut dyn FnMut() -> f64| -> String {
+        poses(n)
+            .iter()
+            .map(|p| {
+                let k: Vec<f64> = keypoints(Layout::OpenPoseBody25, p)
+                    .iter()
+                    .flat_map(|k| match k[2] {
+                        0.0 => [0.0; 3],
+                        c => [k[0] + jitter(), k[1] + jitter(), c],
+                    })
+                    .collect();
+                serde_json::to_string(&json!({"people": [{"pose_keypoints_2d": k}]})).unwrap()
+                    + "\r\n"
+            })
+            .collect()
+    };
+    let jittery = frames(&mut noise);
+    let clean = frames(&mut || 0.0);
+    let off = dir.join("off.ron");
+    std::fs::write(&off, "(keypoint_smoothing_s: 0.0)").unwrap();
+    let base =
+        ["lift", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl", "--fps", "25"];
+    let stream = |text: &str, extra: &[&str]| -> (Vec<Value>, String) {
+        let args: Vec<&str> = base.iter().copied().chain(extra.iter().copied()).collect();
+        let o = run_with_stdin(&args, text);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let lines = String::from_utf8(o.stdout.clone())
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        (lines, stderr(&o))
+    };
+    let (smoothed, notes) = stream(&jittery, &[]);
+    let (unsmoothed, quiet) = stream(&jittery, &["--params", off.to_str().unwrap()]);
+    let said = "each frame's keypoints smoothed over the 0.20 s before it";
+    assert!(notes.contains(said), "{notes}");
+    assert!(!quiet.contains(said), "{quiet}");
+    assert!(!stream(&clean, &[]).1.contains(said));
+    assert_eq!(smoothed[0]["lag_frames"], 0);
+    assert_eq!(smoothed.len(), n + 1);
+    for (a, b) in smoothed[1..].iter().zip(&unsmoothed[1..]) {
+        assert_eq!(a["keypoints_px"], b["keypoints_px"]);
+    }
+    // Steadier: the mean second difference of the joints about the Waist.
+    let roughness = |lines: &[Value]| {
+        let joints: Vec<Vec<[f64; 3]>> = lines[1..]
+            .iter()
+            .map(|f| {
+                let j = f["joints_m"].as_array().unwrap();
+                let at = |k: usize, a: usize| j[k][a].as_f64().unwrap() - j[0][a].as_f64().unwrap();
+                (0..15).map(|k| [at(k, 0), at(k, 1), at(k, 2)]).collect()
+            })
+            .collect();
+        let mut sum = 0.0;
+        for w in joints.windows(3) {
+            for ((a, b), c) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+                let d: f64 = (0..3).map(|x| (a[x] - 2.0 * b[x] + c[x]).powi(2)).sum();
+                sum += d.sqrt();
+            }
+        }
+        sum / (15 * (joints.len() - 2)) as f64
+    };
+    let (r_on, r_off) = (roughness(&smoothed), roughness(&unsmoothed));
+    assert!(r_on < 0.5 * r_off, "smoothed {r_on:.4} m, unsmoothed {r_off:.4} m");
+}
+
 #[test]
 fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
     use std::io::Write;

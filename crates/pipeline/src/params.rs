@@ -106,11 +106,13 @@ pub struct Params {
     /// (docs/pipeline.md): ground truth 71.5 -> 71.0 mm, the detections
     /// +0.1. Default: 40.
     pub clip_smoothing_outliers: Option<f64>,
-    /// For whole clips: the standard deviation, seconds, of the Gaussian window
-    /// of [`crate::scene::smooth_keypoints`], which callers run over a jittery
-    /// 2D clip before Step 1 and the lift ([`crate::scene::prepare_keypoints`]).
-    /// 0 is off. Chosen leaving subjects out on Human3.6M with 5 px of noise
-    /// (115.6 → 107.2 mm, every subject better; docs/pipeline.md). Default: 0.1.
+    /// The standard deviation, seconds, of the Gaussian window of
+    /// [`crate::scene::smooth_keypoints`], which callers run over a jittery
+    /// 2D clip before Step 1 and the lift ([`crate::scene::prepare_keypoints`]),
+    /// and, for a stream ([`Params::causal`]), of its half before each frame
+    /// ([`crate::scene::KeypointFollower`]). 0 is off. Chosen leaving
+    /// subjects out on Human3.6M with 5 px of noise (115.6 → 107.2 mm, every
+    /// subject better; docs/pipeline.md). Default: 0.1.
     pub keypoint_smoothing_s: f64,
     /// The 2D jitter ([`crate::scene::keypoint_jitter_px`]) from which a clip's
     /// keypoints are smoothed, pixels: below it the 2D is clean enough that
@@ -180,7 +182,9 @@ pub struct Params {
     /// ([`crate::scene::DepthFollower`], after a warm-up of
     /// [`crate::scene::WARMUP_FRAMES`] lifted as a clip), not from the window
     /// either side (`depth_window_s`), and the legs' reach from the warm-up
-    /// alone ([`crate::reach_legs`]). `g2opose lift --to jsonl` does so
+    /// alone ([`crate::reach_legs`]), and a jittery clip's keypoints smoothed
+    /// over the frames before each ([`crate::scene::prepare_keypoints`]).
+    /// `g2opose lift --to jsonl` does so
     /// whatever this says; with it [`crate::lift_clip`] and
     /// [`crate::reach_legs`] do too, so that `cargo xtask eval --mode
     /// streaming` measures the stream. Default: off ([`Params::streaming`]:
@@ -518,15 +522,15 @@ impl Params {
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// whole-clip ones (the keypoint smoothing and the backward pass), which
-    /// need the frames after the one they shape; the depth track and the
-    /// legs' reach come from the frames so far ([`Params::causal`]), and
+    /// backward pass, which needs the frames after the one it shapes; the
+    /// keypoint smoothing, the depth track and the legs' reach come from the
+    /// frames so far ([`Params::causal`]), and
     /// `clip_smoothing_s` and the refit after it are those of a stream
     /// written late (`g2opose lift --to jsonl --lag`, `cargo xtask eval
     /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
     /// without which a stream is neither smoothed nor refit.
     pub fn streaming() -> Self {
-        Self { keypoint_smoothing_s: 0.0, both_directions: false, causal: true, ..Self::default() }
+        Self { both_directions: false, causal: true, ..Self::default() }
     }
 
     /// Whether [`crate::lift_clip`] lifts a clip backward too:

@@ -438,12 +438,22 @@ pub struct KeypointSmoothing {
 
 /// Smooths a whole 2D clip ([`smooth_keypoints`] at
 /// `params.keypoint_smoothing_s`) when its measured jitter is at least
-/// `params.keypoint_jitter_px`; clean 2D is left alone.
+/// `params.keypoint_jitter_px`; clean 2D is left alone. With
+/// [`crate::Params::causal`] the clip is smoothed as a stream smooths it
+/// ([`follow_keypoints`]): the jitter measured on its warm-up
+/// ([`warm_up_of`]), each frame from itself and the frames before it.
 pub fn prepare_keypoints(
     frames: &mut [skeleton::Pose2],
     fps: f64,
     params: &crate::Params,
 ) -> KeypointSmoothing {
+    if params.causal {
+        let (follower, k) = follow_keypoints(warm_up_of(frames), fps, params);
+        if let Some(mut f) = follower {
+            frames.iter_mut().for_each(|frame| f.push(frame));
+        }
+        return k;
+    }
     let jitter_px = keypoint_jitter_px(frames);
     let on = params.keypoint_smoothing_s > 0.0
         && jitter_px.is_some_and(|j| j >= params.keypoint_jitter_px);
@@ -451,6 +461,81 @@ pub fn prepare_keypoints(
         smooth_keypoints(frames, fps, params.keypoint_smoothing_s);
     }
     KeypointSmoothing { jitter_px, sigma_s: on.then_some(params.keypoint_smoothing_s) }
+}
+
+/// A stream's keypoint smoothing: a [`KeypointFollower`] at
+/// `params.keypoint_smoothing_s` when the jitter of its `warm_up` frames
+/// (raw, in order) is at least `params.keypoint_jitter_px`, and what was
+/// measured. The follower has seen none of the frames: push the warm-up
+/// through it first.
+pub fn follow_keypoints(
+    warm_up: &[skeleton::Pose2],
+    fps: f64,
+    params: &crate::Params,
+) -> (Option<KeypointFollower>, KeypointSmoothing) {
+    let jitter_px = keypoint_jitter_px(warm_up);
+    let follower = jitter_px
+        .filter(|j| *j >= params.keypoint_jitter_px)
+        .and_then(|_| KeypointFollower::new(fps, params.keypoint_smoothing_s));
+    let sigma_s = follower.is_some().then_some(params.keypoint_smoothing_s);
+    (follower, KeypointSmoothing { jitter_px, sigma_s })
+}
+
+/// Keypoint smoothing for streams: [`smooth_keypoints`] with its window cut
+/// at the frame itself, so that it needs no frame after the one it smooths
+/// and delays nothing. Each detected keypoint pushed moves to the Gaussian-
+/// and confidence-weighted average of the same joint's keypoints over the
+/// last two standard deviations, back to the last frame that missed the
+/// joint. It holds the last `2 sigma` raw frames in a buffer sized once; a
+/// push allocates nothing. The half window lags a moving joint by about
+/// 0.8 `sigma`, which is why it runs only on jittery 2D
+/// ([`follow_keypoints`]): on Human3.6M with 5 px of noise a stream written
+/// on arrival went from 126.4 to 91.5 mm (docs/pipeline.md).
+#[derive(Clone, Debug)]
+pub struct KeypointFollower {
+    weights: Vec<f64>,
+    /// The raw frames before the next, oldest first: at most
+    /// `weights.len() - 1`.
+    history: std::collections::VecDeque<skeleton::Pose2>,
+}
+
+impl KeypointFollower {
+    /// A follower at `sigma_s` seconds for `fps` frames per second; `None`
+    /// when either is not a positive number.
+    pub fn new(fps: f64, sigma_s: f64) -> Option<Self> {
+        let weights = gaussian(fps, sigma_s)?;
+        let history = std::collections::VecDeque::with_capacity(weights.len());
+        Some(Self { weights, history })
+    }
+
+    /// Smooths the next frame in place from it and the frames pushed before
+    /// it (their raw keypoints); confidences are kept.
+    pub fn push(&mut self, frame: &mut skeleton::Pose2) {
+        let raw = *frame;
+        let n = self.history.len();
+        for (j, slot) in frame.joints.iter_mut().enumerate() {
+            let Some(k) = raw.joints[j] else { continue };
+            let (mut acc, mut total) = (Vector2::zeros(), 0.0);
+            let mut add = |w: f64, q: &skeleton::Keypoint| {
+                acc += w * q.confidence() * q.pixel().coords;
+                total += w * q.confidence();
+            };
+            add(self.weights[0], &k);
+            for (d, w) in self.weights.iter().enumerate().skip(1) {
+                match n.checked_sub(d).and_then(|a| self.history[a].joints[j]) {
+                    Some(q) => add(*w, &q),
+                    None => break,
+                }
+            }
+            *slot = skeleton::Keypoint::new(Point2::from(acc / total), k.confidence());
+        }
+        if self.weights.len() > 1 {
+            if n + 1 >= self.weights.len() {
+                self.history.pop_front();
+            }
+            self.history.push_back(raw);
+        }
+    }
 }
 
 /// The 2D clip's frame-to-frame jitter, pixels: a robust standard deviation

@@ -50,7 +50,7 @@ fn steady_state_lifting_allocates_nothing() {
     let mut follower =
         pipeline::scene::DepthFollower::new(&cam, &synthetic::LENGTHS_M, &params, synthetic::FPS)
             .unwrap();
-    let mut follow = |lifter: &mut Lifter, f| {
+    let mut follow = |lifter: &mut Lifter, f: &skeleton::Pose2| {
         if let Some(d) = follower.push(f) {
             lifter.set_depth(d);
         }
@@ -62,12 +62,20 @@ fn steady_state_lifting_allocates_nothing() {
     let mut smoother = pipeline::scene::FixedLag::new(50.0, 0.2, 10, synthetic::LENGTHS_M);
     let mut refit =
         pipeline::refit::Refitter::new(&cam, &synthetic::LENGTHS_M, &params, Some(0.5)).unwrap();
+    let mut keypoints =
+        pipeline::scene::KeypointFollower::new(synthetic::FPS, params.keypoint_smoothing_s)
+            .unwrap();
+    for f in &inputs[..50] {
+        keypoints.push(&mut f.clone());
+    }
     COUNT.with(|c| c.set(0));
     ON.with(|c| c.set(true));
     let mut returned = 0;
     for (i, f) in inputs.iter().enumerate().skip(50) {
-        follow(&mut lifter, f);
-        let lifted = lifter.lift(f).unwrap();
+        let mut f = *f;
+        keypoints.push(&mut f);
+        follow(&mut lifter, &f);
+        let lifted = lifter.lift(&f).unwrap();
         if let Some(mut out) = smoother.push(lifted) {
             refit.refit(&mut out, &inputs[i - 10]);
             returned += 1;

@@ -502,6 +502,106 @@ fn keypoint_smoothing_takes_out_jitter_only_from_a_jittery_clip_and_never_across
     }
 }
 
+/// A direct computation of the stream's keypoint smoothing of frame `i`:
+/// the Gaussian- and confidence-weighted mean of the joint's raw keypoints
+/// in frames `i - d`, `d` from 0 while the joint is detected, at most `2 sigma`.
+fn causal_mean(
+    raw: &[skeleton::Pose2],
+    i: usize,
+    j: usize,
+    fps: f64,
+    sigma_s: f64,
+) -> Option<nalgebra::Vector2<f64>> {
+    raw[i].joints[j]?;
+    let sigma = sigma_s * fps;
+    let reach = (2.0 * sigma).ceil() as usize;
+    let (mut acc, mut total) = (nalgebra::Vector2::zeros(), 0.0);
+    for d in 0..=reach.min(i) {
+        let Some(k) = raw[i - d].joints[j] else { break };
+        let w = (-0.5 * (d as f64 / sigma).powi(2)).exp() * k.confidence();
+        acc += w * k.pixel().coords;
+        total += w;
+    }
+    Some(acc / total)
+}
+
+proptest! {
+    /// The stream's keypoint smoothing is the half Gaussian window before each
+    /// frame, cut where the joint was missed, over the raw keypoints: never
+    /// a frame after it.
+    #[test]
+    fn the_keypoint_follower_averages_the_frames_before_and_none_after(
+        seed in 0u64..1000,
+        sigma_s in 0.01f64..0.3,
+        fps in prop_oneof![Just(10.0), Just(25.0), Just(50.0)],
+        gaps in proptest::collection::vec((0usize..120, 0usize..15), 0..12),
+    ) {
+        let truth = synthetic::motion(120, 5.0);
+        let mut raw = noisy_2d(&truth, 4.0, seed);
+        for (i, j) in gaps {
+            raw[i].joints[j] = None;
+        }
+        let mut f = pipeline::scene::KeypointFollower::new(fps, sigma_s).unwrap();
+        let mut out = raw.clone();
+        for (i, frame) in out.iter_mut().enumerate() {
+            f.push(frame);
+            for j in 0..skeleton::NUM_JOINTS {
+                let expected = causal_mean(&raw, i, j, fps, sigma_s);
+                let got = frame.joints[j].map(|k| k.pixel().coords);
+                match (expected, got) {
+                    (Some(e), Some(g)) => prop_assert!((e - g).norm() < 1e-9, "frame {i} joint {j}: {g} against {e}"),
+                    (None, None) => {}
+                    _ => prop_assert!(false, "frame {i} joint {j}: {got:?} against {expected:?}"),
+                }
+                prop_assert_eq!(frame.joints[j].map(|k| k.confidence()), raw[i].joints[j].map(|k| k.confidence()));
+            }
+        }
+    }
+}
+
+/// `prepare_keypoints` with `Params::causal` smooths a clip as a stream
+/// does: it measures the jitter on the warm-up alone and smooths each frame
+/// from the frames before it, taking out most of the noise without looking
+/// ahead; a clean warm-up leaves the whole clip alone.
+#[test]
+fn a_causal_clip_smooths_its_keypoints_as_a_stream_from_its_warm_up() {
+    let fps = 50.0;
+    let truth = synthetic::motion(400, 5.0);
+    let clean: Vec<_> = truth.iter().map(|t| project(&camera(), t)).collect();
+    let params = Params::streaming();
+    let noisy = noisy_2d(&truth, 5.0, 7);
+    let mut smoothed = noisy.clone();
+    let done = pipeline::scene::prepare_keypoints(&mut smoothed, fps, &params);
+    assert_eq!(done.sigma_s, Some(params.keypoint_smoothing_s));
+    let mut f = pipeline::scene::KeypointFollower::new(fps, params.keypoint_smoothing_s).unwrap();
+    let mut streamed = noisy.clone();
+    streamed.iter_mut().for_each(|frame| f.push(frame));
+    assert_eq!(smoothed, streamed);
+    // The jitter goes; the half window lags the motion, so the distance to
+    // the truth falls less.
+    let jitter = |f: &[skeleton::Pose2]| pipeline::scene::keypoint_jitter_px(f).unwrap();
+    assert!(
+        jitter(&smoothed) < 0.4 * jitter(&noisy),
+        "{} px against {}",
+        jitter(&smoothed),
+        jitter(&noisy)
+    );
+    let (before, after) = (mean_px(&noisy, &clean), mean_px(&smoothed, &clean));
+    assert!(after < 0.9 * before, "{after} px from the truth against {before} unsmoothed");
+    // The whole clip's window is better still: it sees both sides.
+    let mut whole = noisy.clone();
+    pipeline::scene::prepare_keypoints(&mut whole, fps, &Params::default());
+    assert!(mean_px(&whole, &clean) < after);
+    // Only the warm-up is measured: a clean warm-up leaves a jittery rest alone.
+    let warm = pipeline::scene::WARMUP_FRAMES;
+    let mut mixed: Vec<_> =
+        clean[..warm].iter().copied().chain(noisy[warm..].iter().copied()).collect();
+    let before = mixed.clone();
+    let done = pipeline::scene::prepare_keypoints(&mut mixed, fps, &params);
+    assert!(done.sigma_s.is_none() && done.jitter_px.unwrap() < params.keypoint_jitter_px);
+    assert_eq!(mixed, before);
+}
+
 proptest! {
     #[test]
     fn a_person_is_never_farther_than_the_farthest_depth_which_scales_with_the_bones(
