@@ -1364,6 +1364,46 @@ fn a_stream_follows_a_person_walking_up_to_the_camera() {
 /// than without the refit; at the end of the input the held frames come out
 /// too, every frame once and in order. A file is a whole clip: `--lag` there, or a
 /// negative lag, is a usage error.
+/// Pseudo-random pixel noise from `seed`: the sum of four centred uniforms,
+/// scaled to a standard deviation of about `px`.
+fn jitter(seed: u64, px: f64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        (0..4)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .sum::<f64>()
+            * px
+            / 0.58
+    }
+}
+
+/// The mean second difference, metres, of a lifted stream's joints about
+/// its Waist over its frames with a pose (`lines` after the header).
+fn roughness(lines: &[Value]) -> f64 {
+    let joints: Vec<Vec<[f64; 3]>> = lines[1..]
+        .iter()
+        .filter(|f| f["gap"] == false)
+        .map(|f| {
+            let j = f["joints_m"].as_array().unwrap();
+            let at = |k: usize, a: usize| j[k][a].as_f64().unwrap() - j[0][a].as_f64().unwrap();
+            (0..15).map(|k| [at(k, 0), at(k, 1), at(k, 2)]).collect()
+        })
+        .collect();
+    let mut sum = 0.0;
+    for w in joints.windows(3) {
+        for ((a, b), c) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+            let d: f64 = (0..3).map(|x| (a[x] - 2.0 * b[x] + c[x]).powi(2)).sum();
+            sum += d.sqrt();
+        }
+    }
+    sum / (15 * (joints.len() - 2)) as f64
+}
+
 /// A stream whose 2D jitters (6 px, a detector on a small image) has each
 /// frame's keypoints smoothed over the frames before it as they arrive, and
 /// says so; nothing is written late, the output's keypoints are still the
@@ -1374,20 +1414,7 @@ fn a_jittery_stream_is_smoothed_over_the_frames_before_each() {
     let dir = scratch("stream-jitter");
     let camera_file = dir.join("camera.ron");
     std::fs::write(&camera_file, CAMERA_RON).unwrap();
-    let mut state = 0x2545_f491_4f6c_dd1d_u64;
-    let mut noise = move || {
-        // The sum of four uniforms, centred: about a standard deviation of 0.58.
-        (0..4)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .sum::<f64>()
-            * 6.0
-            / 0.58
-    };
+    let mut noise = jitter(0x2545_f491_4f6c_dd1d, 6.0);
     let n = 150;
     let frames = |jitter: &mut dyn FnMut() -> f64| -> String {
         poses(n)
@@ -1434,24 +1461,6 @@ fn a_jittery_stream_is_smoothed_over_the_frames_before_each() {
         assert_eq!(a["keypoints_px"], b["keypoints_px"]);
     }
     // Steadier: the mean second difference of the joints about the Waist.
-    let roughness = |lines: &[Value]| {
-        let joints: Vec<Vec<[f64; 3]>> = lines[1..]
-            .iter()
-            .map(|f| {
-                let j = f["joints_m"].as_array().unwrap();
-                let at = |k: usize, a: usize| j[k][a].as_f64().unwrap() - j[0][a].as_f64().unwrap();
-                (0..15).map(|k| [at(k, 0), at(k, 1), at(k, 2)]).collect()
-            })
-            .collect();
-        let mut sum = 0.0;
-        for w in joints.windows(3) {
-            for ((a, b), c) in w[0].iter().zip(&w[1]).zip(&w[2]) {
-                let d: f64 = (0..3).map(|x| (a[x] - 2.0 * b[x] + c[x]).powi(2)).sum();
-                sum += d.sqrt();
-            }
-        }
-        sum / (15 * (joints.len() - 2)) as f64
-    };
     let (r_on, r_off) = (roughness(&smoothed), roughness(&unsmoothed));
     assert!(r_on < 0.5 * r_off, "smoothed {r_on:.4} m, unsmoothed {r_off:.4} m");
 }
@@ -1462,20 +1471,7 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
     let dir = scratch("stream-lag");
     let camera_file = dir.join("camera.ron");
     std::fs::write(&camera_file, CAMERA_RON).unwrap();
-    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut noise = move || {
-        // The sum of four uniforms, centred: about a standard deviation of 0.58.
-        (0..4)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .sum::<f64>()
-            * 3.0
-            / 0.58
-    };
+    let mut noise = jitter(0x9e37_79b9_7f4a_7c15, 3.0);
     let n = 120;
     let text: String = poses(n)
         .iter()
@@ -1515,25 +1511,6 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
         assert_eq!(f["keypoints_px"], prompt[i + 1]["keypoints_px"], "frame {i}");
     }
     // Steadier: the mean second difference of the joints about the Waist.
-    let roughness = |lines: &[Value]| {
-        let joints: Vec<Vec<[f64; 3]>> = lines[1..]
-            .iter()
-            .filter(|f| f["gap"] == false)
-            .map(|f| {
-                let j = f["joints_m"].as_array().unwrap();
-                let at = |k: usize, a: usize| j[k][a].as_f64().unwrap() - j[0][a].as_f64().unwrap();
-                (0..15).map(|k| [at(k, 0), at(k, 1), at(k, 2)]).collect()
-            })
-            .collect();
-        let mut sum = 0.0;
-        for w in joints.windows(3) {
-            for ((a, b), c) in w[0].iter().zip(&w[1]).zip(&w[2]) {
-                let d: f64 = (0..3).map(|x| (a[x] - 2.0 * b[x] + c[x]).powi(2)).sum();
-                sum += d.sqrt();
-            }
-        }
-        sum / (15 * (joints.len() - 2)) as f64
-    };
     let (r_late, r_prompt) = (roughness(&late), roughness(&prompt));
     assert!(r_late < 0.3 * r_prompt, "lagged {r_late:.4} m, on arrival {r_prompt:.4} m");
 

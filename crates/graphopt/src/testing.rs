@@ -29,6 +29,20 @@ impl std::fmt::Display for JacobianMismatch {
     }
 }
 
+/// The offsets of `edge`'s Jacobian blocks in one row-major storage (one
+/// more than its vertices, the last the length) and its vertices' tangent
+/// dimensions.
+fn jacobian_layout<E: Edge + ?Sized>(edge: &E, graph: &Graph) -> (Vec<usize>, Vec<usize>) {
+    let dim = edge.dim();
+    let dims: Vec<usize> =
+        edge.vertices().iter().map(|id| graph.values[id.index()].dim()).collect();
+    let mut offs = vec![0usize];
+    for d in &dims {
+        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
+    }
+    (offs, dims)
+}
+
 /// Checks `edge`'s analytic Jacobians against central differences at the
 /// current values of `graph`'s vertices, entry by entry, with the tolerance
 /// `|a - n| <= tol * max(1, |n|)`. Every vertex is differentiated, fixed or not.
@@ -49,13 +63,7 @@ pub fn check_jacobians<E: Edge + ?Sized>(
     tol: f64,
 ) -> Result<bool, JacobianMismatch> {
     let dim = edge.dim();
-    let mut offs = vec![0usize];
-    let mut dims = Vec::new();
-    for id in edge.vertices() {
-        let d = graph.values[id.index()].dim();
-        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
-        dims.push(d);
-    }
+    let (offs, dims) = jacobian_layout(edge, graph);
     let len = offs.last().copied().unwrap_or(0);
     let mut analytic = vec![0.0; len];
     let vertices = Vertices::new(&graph.values);
@@ -126,13 +134,7 @@ impl std::fmt::Display for CombinedMismatch {
 /// If the edge names a vertex not in `graph`.
 pub fn check_combined<E: Edge + ?Sized>(edge: &E, graph: &Graph) -> Result<(), CombinedMismatch> {
     let dim = edge.dim();
-    let mut offs = vec![0usize];
-    let mut dims = Vec::new();
-    for id in edge.vertices() {
-        let d = graph.values[id.index()].dim();
-        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
-        dims.push(d);
-    }
+    let (offs, dims) = jacobian_layout(edge, graph);
     let len = offs.last().copied().unwrap_or(0);
     let vertices = Vertices::new(&graph.values);
     let (mut r1, mut j1) = (vec![0.0; dim], vec![0.0; len]);
@@ -230,11 +232,7 @@ pub fn check_second_order<E: Edge + ?Sized>(
     }
     let dim = edge.dim();
     let ids = edge.vertices();
-    let dims: Vec<usize> = ids.iter().map(|id| graph.values[id.index()].dim()).collect();
-    let mut offs = vec![0usize];
-    for d in &dims {
-        offs.push(offs.last().copied().unwrap_or(0) + dim * d);
-    }
+    let (offs, dims) = jacobian_layout(edge, graph);
     // The weighted residual and the Jacobian at a view; `None` for numeric ones.
     let linearize = |view: &Vertices<'_>| -> Option<(Vec<f64>, Vec<f64>)> {
         let mut r = vec![0.0; dim];

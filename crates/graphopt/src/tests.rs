@@ -59,6 +59,17 @@ fn a_grid_factor_is_much_sparser_than_dense() {
     assert!(len < n * 60, "factor has {len} entries for {n} unknowns");
 }
 
+/// No kernel, then Huber, Cauchy and Geman–McClure at 0.01, by index 0 to 3.
+fn kernel_at(i: usize) -> Option<crate::kernel::Kernel> {
+    use crate::kernel::Kernel;
+    [
+        None,
+        Some(Kernel::Huber { delta: 0.01 }),
+        Some(Kernel::Cauchy { delta: 0.01 }),
+        Some(Kernel::GemanMcClure { delta: 0.01 }),
+    ][i]
+}
+
 proptest::proptest! {
     /// LM sums a trial step's cost only while the step can still be accepted
     /// (`Workspace::cost` with a bound): on robustified problems far from and
@@ -72,14 +83,8 @@ proptest::proptest! {
         kernel in 0usize..4,
         fraction in 0.0f64..2.0,
     ) {
-        use crate::kernel::Kernel;
         let mut s = crate::testing::point_tree(15, noise, seed);
-        let kernel = [
-            None,
-            Some(Kernel::Huber { delta: 0.01 }),
-            Some(Kernel::Cauchy { delta: 0.01 }),
-            Some(Kernel::GemanMcClure { delta: 0.01 }),
-        ][kernel];
+        let kernel = kernel_at(kernel);
         for e in 0..s.graph.edge_count() {
             s.graph.set_kernel(crate::EdgeId::from_index(e), kernel);
         }
@@ -109,13 +114,8 @@ proptest::proptest! {
         kernel in 0usize..4,
         s in 0.0f64..1.0,
     ) {
-        use crate::kernel::{Kernel, robust_weight, robustify};
-        let kernel = [
-            None,
-            Some(Kernel::Huber { delta: 0.01 }),
-            Some(Kernel::Cauchy { delta: 0.01 }),
-            Some(Kernel::GemanMcClure { delta: 0.01 }),
-        ][kernel];
+        use crate::kernel::{robust_weight, robustify};
+        let kernel = kernel_at(kernel);
         let s = s * s * 1e-2;
         proptest::prop_assert_eq!(
             robust_weight(kernel.as_ref(), s).to_bits(),
