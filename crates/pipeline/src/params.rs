@@ -528,7 +528,7 @@ impl Params {
     /// `clip_smoothing_s` and the refit after it are those of a stream
     /// written late (`g2opose lift --to jsonl --lag`, `cargo xtask eval
     /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
-    /// without which a stream is neither smoothed nor refit.
+    /// without which a stream's lifted frames are neither smoothed nor refit.
     pub fn streaming() -> Self {
         Self { both_directions: false, causal: true, ..Self::default() }
     }
