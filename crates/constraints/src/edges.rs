@@ -89,16 +89,7 @@ impl Edge for Reprojection {
         }
     }
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
-        if self.observed.is_some() {
-            let (p, clamped) = Self::clamped(&point(v, self.vertex[0]));
-            if let Some((_, mut j)) = self.camera.project_with_jacobian(&p) {
-                if clamped {
-                    j.column_mut(2).fill(0.0);
-                }
-                jac.set(0, &j);
-            }
-        }
-        Derivatives::Analytic
+        self.residual_and_jacobians(v, &mut [0.0; 2], jac)
     }
     fn residual_and_jacobians(
         &self,
@@ -160,11 +151,7 @@ impl Edge for BoneLength {
         out[0] = (point(v, self.vertices[0]) - point(v, self.vertices[1])).norm() - self.length;
     }
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
-        let d = point(v, self.vertices[0]) - point(v, self.vertices[1]);
-        let u = d / d.norm().max(1e-12);
-        jac.vertex_mut(0).copy_from_slice(u.as_slice());
-        jac.vertex_mut(1).copy_from_slice((-u).as_slice());
-        Derivatives::Analytic
+        self.residual_and_jacobians(v, &mut [0.0], jac)
     }
     fn residual_and_jacobians(
         &self,
@@ -269,11 +256,7 @@ impl Edge for DepthOrder {
         out[0] = self.loss.residual(x).0;
     }
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
-        let x = self.r * (point(v, self.vertices[0]).z - point(v, self.vertices[1]).z);
-        let de = self.loss.residual(x).1 * self.r;
-        jac.vertex_mut(0)[2] = de;
-        jac.vertex_mut(1)[2] = -de;
-        Derivatives::Analytic
+        self.residual_and_jacobians(v, &mut [0.0], jac)
     }
     fn residual_and_jacobians(
         &self,
@@ -332,10 +315,7 @@ impl Edge for AxisOrder {
         out[0] = self.loss.residual(self.x(v)).0;
     }
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
-        let de = self.loss.residual(self.x(v)).1;
-        jac.vertex_mut(0).copy_from_slice((self.axis * de).as_slice());
-        jac.vertex_mut(1).copy_from_slice((self.axis * -de).as_slice());
-        Derivatives::Analytic
+        self.residual_and_jacobians(v, &mut [0.0], jac)
     }
     fn residual_and_jacobians(
         &self,
@@ -381,19 +361,6 @@ impl SquareToAxis {
     fn x(&self, v: &Vertices<'_>) -> f64 {
         self.axis.dot(&(point(v, self.vertices[0]) - point(v, self.vertices[1])))
     }
-
-    /// The two rows' Jacobians from the two sides' derivatives: row-major,
-    /// one row per side.
-    fn write_jacobians(&self, d0: f64, d1: f64, jac: &mut Jacobians<'_>) -> Derivatives {
-        for (k, sign) in [(0, 1.0), (1, -1.0)] {
-            let block = jac.vertex_mut(k);
-            for c in 0..3 {
-                block[c] = sign * d0 * self.axis[c];
-                block[3 + c] = sign * d1 * self.axis[c];
-            }
-        }
-        Derivatives::Analytic
-    }
 }
 
 impl Edge for SquareToAxis {
@@ -409,8 +376,7 @@ impl Edge for SquareToAxis {
         out[1] = self.loss.residual(-x).0;
     }
     fn jacobians(&self, v: &Vertices<'_>, jac: &mut Jacobians<'_>) -> Derivatives {
-        let x = self.x(v);
-        self.write_jacobians(self.loss.residual(x).1, -self.loss.residual(-x).1, jac)
+        self.residual_and_jacobians(v, &mut [0.0; 2], jac)
     }
     fn residual_and_jacobians(
         &self,
@@ -421,7 +387,15 @@ impl Edge for SquareToAxis {
         let x = self.x(v);
         let ((e0, d0), (e1, d1)) = (self.loss.residual(x), self.loss.residual(-x));
         (out[0], out[1]) = (e0, e1);
-        self.write_jacobians(d0, -d1, jac)
+        // Row-major, one row per side.
+        for (k, sign) in [(0, 1.0), (1, -1.0)] {
+            let block = jac.vertex_mut(k);
+            for c in 0..3 {
+                block[c] = sign * d0 * self.axis[c];
+                block[3 + c] = sign * -d1 * self.axis[c];
+            }
+        }
+        Derivatives::Analytic
     }
     fn information(&self) -> Information<'_> {
         Information::Scalar(self.weight)

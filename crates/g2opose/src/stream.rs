@@ -247,10 +247,10 @@ pub(crate) fn run(
             // too, as they arrive (measured on the warm-up's raw 2D, whose
             // noise also weighs the refit).
             let fps = o.fps.unwrap_or(lift::ASSUMED_FPS);
-            let raw: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
-            let noise = pipeline::scene::keypoint_noise_px(&raw);
+            let unsmoothed: Vec<Pose2> = held.iter().map(|(f, _)| *f).collect();
+            let noise = pipeline::scene::keypoint_noise_px(&unsmoothed);
             let (mut keypoints, smoothing) =
-                pipeline::scene::follow_keypoints(&raw, fps, &o.params);
+                pipeline::scene::follow_keypoints(&unsmoothed, fps, &o.params);
             if let Some(k) = keypoints.as_mut() {
                 held.iter_mut().for_each(|(f, _)| k.push(f));
             }

@@ -36,48 +36,57 @@ pub enum Kernel {
 impl Kernel {
     /// `(rho(s), rho'(s))` for a squared error `s >= 0`.
     pub fn evaluate(&self, s: f64) -> (f64, f64) {
+        (self.rho(s), self.weight(s))
+    }
+
+    /// `rho(s)`, the cost of a squared error `s >= 0`.
+    pub fn rho(&self, s: f64) -> f64 {
         match *self {
             Kernel::Huber { delta } => {
                 let d2 = delta * delta;
-                if s <= d2 {
-                    (s, 1.0)
-                } else {
-                    let r = s.sqrt();
-                    (2.0 * delta * r - d2, delta / r)
-                }
+                if s <= d2 { s } else { 2.0 * delta * s.sqrt() - d2 }
             }
             Kernel::Cauchy { delta } => {
                 let d2 = delta * delta;
-                (d2 * (s / d2).ln_1p(), 1.0 / (1.0 + s / d2))
+                d2 * (s / d2).ln_1p()
             }
             Kernel::GemanMcClure { delta } => {
                 let d2 = delta * delta;
+                d2 * s / (d2 + s)
+            }
+        }
+    }
+
+    /// `rho'(s)`, the weight of the edge's information at a squared error
+    /// `s >= 0`.
+    pub fn weight(&self, s: f64) -> f64 {
+        match *self {
+            Kernel::Huber { delta } => {
+                if s <= delta * delta {
+                    1.0
+                } else {
+                    delta / s.sqrt()
+                }
+            }
+            Kernel::Cauchy { delta } => 1.0 / (1.0 + s / (delta * delta)),
+            Kernel::GemanMcClure { delta } => {
+                let d2 = delta * delta;
                 let den = d2 + s;
-                (d2 * s / den, d2 * d2 / (den * den))
+                d2 * d2 / (den * den)
             }
         }
     }
 }
 
-/// `rho'(s)` of an optional kernel alone, equal to the second value of
-/// [`robustify`] to the bit: for a linearization whose cost is known.
+/// `rho(s)` of an optional kernel alone; `None` is the plain square.
+pub(crate) fn robust_cost(kernel: Option<&Kernel>, s: f64) -> f64 {
+    kernel.map_or(s, |k| k.rho(s))
+}
+
+/// `rho'(s)` of an optional kernel alone: for a linearization whose cost is
+/// known.
 pub(crate) fn robust_weight(kernel: Option<&Kernel>, s: f64) -> f64 {
-    match kernel {
-        None => 1.0,
-        Some(Kernel::Huber { delta }) => {
-            if s <= delta * delta {
-                1.0
-            } else {
-                delta / s.sqrt()
-            }
-        }
-        Some(Kernel::Cauchy { delta }) => 1.0 / (1.0 + s / (delta * delta)),
-        Some(Kernel::GemanMcClure { delta }) => {
-            let d2 = delta * delta;
-            let den = d2 + s;
-            d2 * d2 / (den * den)
-        }
-    }
+    kernel.map_or(1.0, |k| k.weight(s))
 }
 
 /// `(rho(s), rho'(s))` of an optional kernel; `None` is the plain square.

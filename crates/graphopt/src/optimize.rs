@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use crate::edge::{Derivatives, Jacobians, Vertices};
 use crate::error::{Error, NonFiniteKind};
 use crate::graph::Graph;
-use crate::kernel::{robust_weight, robustify};
+use crate::kernel::{robust_cost, robust_weight, robustify};
 use crate::linear::{Backend, Block, BlockPattern, DENSE_MAX_DIM, LinearSolver, LinearSolverKind};
 use crate::vertex::DynVertex;
 
@@ -885,7 +885,7 @@ impl Workspace {
             let dim = edge.dim();
             let (r, wr) = (&mut self.residual[..dim], &mut self.weighted[..dim]);
             let s = weighted_residual(edge, &Vertices::new(&graph.values), r, wr)?;
-            let term = robustify(graph.kernels[e].as_ref(), s).0;
+            let term = robust_cost(graph.kernels[e].as_ref(), s);
             chi2 += s;
             cost += term;
             monotone &= term >= 0.0;

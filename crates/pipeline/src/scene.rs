@@ -404,27 +404,42 @@ pub fn smooth_keypoints(frames: &mut [skeleton::Pose2], fps: f64, sigma_s: f64) 
         let column: Vec<Option<skeleton::Keypoint>> = frames.iter().map(|f| f.joints[j]).collect();
         for (i, f) in frames.iter_mut().enumerate() {
             let Some(k) = column[i] else { continue };
-            let (mut acc, mut total) = (Vector2::zeros(), 0.0);
-            let mut add = |w: f64, q: &skeleton::Keypoint| {
-                acc += w * q.confidence() * q.pixel().coords;
-                total += w * q.confidence();
-            };
-            add(weights[0], &k);
-            for (d, w) in weights.iter().enumerate().skip(1) {
-                match i.checked_sub(d).and_then(|a| column[a]) {
-                    Some(q) => add(*w, &q),
-                    None => break,
-                }
-            }
-            for (d, w) in weights.iter().enumerate().skip(1) {
-                match column.get(i + d).copied().flatten() {
-                    Some(q) => add(*w, &q),
-                    None => break,
-                }
-            }
-            f.joints[j] = skeleton::Keypoint::new(Point2::from(acc / total), k.confidence());
+            let before = |d: usize| i.checked_sub(d).and_then(|a| column[a]);
+            let after = |d: usize| column.get(i + d).copied().flatten();
+            f.joints[j] = window_mean(k, &weights, before, after);
         }
     }
+}
+
+/// The Gaussian- and confidence-weighted mean of keypoint `k` (weight
+/// `weights[0]`) and the same joint's keypoints `d` frames before it and
+/// after it (`weights[d]`), each side stopping at its first missing one; `k`'s
+/// confidence is kept.
+fn window_mean(
+    k: skeleton::Keypoint,
+    weights: &[f64],
+    before: impl Fn(usize) -> Option<skeleton::Keypoint>,
+    after: impl Fn(usize) -> Option<skeleton::Keypoint>,
+) -> Option<skeleton::Keypoint> {
+    let (mut acc, mut total) = (Vector2::zeros(), 0.0);
+    let mut add = |w: f64, q: &skeleton::Keypoint| {
+        acc += w * q.confidence() * q.pixel().coords;
+        total += w * q.confidence();
+    };
+    add(weights[0], &k);
+    for (d, w) in weights.iter().enumerate().skip(1) {
+        match before(d) {
+            Some(q) => add(*w, &q),
+            None => break,
+        }
+    }
+    for (d, w) in weights.iter().enumerate().skip(1) {
+        match after(d) {
+            Some(q) => add(*w, &q),
+            None => break,
+        }
+    }
+    skeleton::Keypoint::new(Point2::from(acc / total), k.confidence())
 }
 
 /// What [`prepare_keypoints`] found and did.
@@ -515,19 +530,8 @@ impl KeypointFollower {
         let n = self.history.len();
         for (j, slot) in frame.joints.iter_mut().enumerate() {
             let Some(k) = raw.joints[j] else { continue };
-            let (mut acc, mut total) = (Vector2::zeros(), 0.0);
-            let mut add = |w: f64, q: &skeleton::Keypoint| {
-                acc += w * q.confidence() * q.pixel().coords;
-                total += w * q.confidence();
-            };
-            add(self.weights[0], &k);
-            for (d, w) in self.weights.iter().enumerate().skip(1) {
-                match n.checked_sub(d).and_then(|a| self.history[a].joints[j]) {
-                    Some(q) => add(*w, &q),
-                    None => break,
-                }
-            }
-            *slot = skeleton::Keypoint::new(Point2::from(acc / total), k.confidence());
+            let before = |d: usize| n.checked_sub(d).and_then(|a| self.history[a].joints[j]);
+            *slot = window_mean(k, &self.weights, before, |_| None);
         }
         if self.weights.len() > 1 {
             if n + 1 >= self.weights.len() {
