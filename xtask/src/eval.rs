@@ -813,6 +813,12 @@ fn finish_view(
     o: &Options,
 ) -> Vec<pipeline::Frame> {
     let mut frames = out.to_vec();
+    // A whole clip's ankles above its floor, as `g2opose lift` without
+    // `--camera-pitch` places it.
+    if let Some(pitch) = params.floor_ankles_pitch_deg.filter(|_| !params.causal) {
+        let up = pipeline::scene::mounting_up(pitch, 0.0);
+        pipeline::scene::floor_ankles(&mut frames, view.inputs(params), up, lengths[0]);
+    }
     // A stream (`Params::causal`) is smoothed only when written late.
     if params.clip_smoothing_s > 0.0 && (o.lag.is_some() || !params.causal) {
         let t = std::time::Instant::now();
@@ -1154,7 +1160,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 23] = [
+    let beyond: [(&'static str, TakeFromBase); 24] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1182,6 +1188,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+tolerance", |p, b| p.solver_rel_tol = b.solver_rel_tol),
         ("+shins", |p, b| p.shin_reach_quantile = b.shin_reach_quantile),
         ("+shorter", |p, b| p.solver_rejection_curvature = b.solver_rejection_curvature),
+        ("+floor", |p, b| p.floor_ankles_pitch_deg = b.floor_ankles_pitch_deg),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1438,6 +1445,7 @@ mod tests {
                 "+tolerance",
                 "+shins",
                 "+shorter",
+                "+floor",
             ]
         );
         // The paper's steps end at the paper's mode.

@@ -228,11 +228,15 @@ impl FrameDiagnostics {
         .map(|(n, _)| (*n).to_string())
         .chain(c.head.changed().then(|| "head".to_string()))
         .chain(
-            [(["left_ankle", "right_ankle"], c.ankles), (["left_wrist", "right_wrist"], c.wrists)]
-                .into_iter()
-                .flat_map(|(names, moved)| names.into_iter().zip(moved))
-                .filter(|(_, moved)| *moved)
-                .map(|(n, _)| n.to_string()),
+            [
+                (["left_ankle", "right_ankle"], c.ankles),
+                (["left_wrist", "right_wrist"], c.wrists),
+                (["left_ankle_floor", "right_ankle_floor"], c.floor_ankles),
+            ]
+            .into_iter()
+            .flat_map(|(names, moved)| names.into_iter().zip(moved))
+            .filter(|(_, moved)| *moved)
+            .map(|(n, _)| n.to_string()),
         )
         .collect();
         Self {
@@ -566,8 +570,27 @@ pub(crate) fn lift_prepared(
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    // A file is a whole clip: smooth it (Params::clip_smoothing_s); stills are not.
+    // A file is a whole clip: its ankles above its floor
+    // (Params::floor_ankles_pitch_deg), then smooth it (Params::clip_smoothing_s);
+    // stills are not.
     if !input.stills {
+        if let Some(pitch) = params.floor_ankles_pitch_deg {
+            let up = match options.mounting {
+                Some(m) => pipeline::scene::mounting_up(m.pitch_deg, m.roll_deg),
+                None => pipeline::scene::mounting_up(pitch, 0.0),
+            };
+            match pipeline::scene::floor_ankles(&mut out, &frames, up, lengths[0]) {
+                Some(f) if f.moved > 0 => notes.push(format!(
+                    "{} ankle(s) lay under the floor the clip's ankles place: moved to their other depth side (floor_ankles_pitch_deg)",
+                    f.moved
+                )),
+                Some(_) => {}
+                None => notes.push(format!(
+                    "fewer than {} frames show an ankle the floor can be placed under: the ankles keep their depth sides",
+                    pipeline::scene::MIN_FLOOR_FRAMES
+                )),
+            }
+        }
         pipeline::scene::smooth_clip(
             &mut out,
             fps,

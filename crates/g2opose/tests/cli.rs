@@ -2658,3 +2658,60 @@ fn a_crowd_on_one_floor_comes_out_at_its_true_depths() {
         );
     }
 }
+
+/// A person sitting on the floor with a shin along it towards the camera
+/// (`pipeline::synthetic::seated_on_floor`), as a file of model keypoints:
+/// the ankle rule alone puts that ankle on its deeper side, under the floor;
+/// the default's floor brings it back, marks the frames and says so.
+#[test]
+fn an_ankle_under_the_floor_comes_back_above_it() {
+    let dir = scratch("seated");
+    let truth: Vec<_> = (0..60).map(|i| pipeline::synthetic::seated_on_floor(i, 20.0)).collect();
+    let input = dir.join("seated.json");
+    let frames: Vec<Value> = truth
+        .iter()
+        .map(|p| {
+            let pose = pipeline::observe(&camera(), &p.positions_m);
+            Value::Array(keypoints(Layout::Model15, &pose).iter().map(|k| json!(k)).collect())
+        })
+        .collect();
+    write(
+        &input,
+        &json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "frames": frames}),
+    );
+    let camera = dir.join("camera.ron");
+    std::fs::write(&camera, CAMERA_RON).unwrap();
+    let off = dir.join("off.ron");
+    std::fs::write(&off, "(floor_ankles_pitch_deg: None)").unwrap();
+    // The share of frames whose right ankle lies nearer than its knee along
+    // its ray, as the truth's does, and of frames marked as moved.
+    let lift = |extra: &[&str]| {
+        let out = dir.join("out.json");
+        let o = run(&strs(&lift_args(&input, &camera, &out, extra)));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = read_json(&out);
+        check_lifted(&v, 60);
+        let frames = one(&v)["frames"].as_array().unwrap().clone();
+        let (mut nearer, mut marked) = (0, 0);
+        for f in &frames {
+            let j = |joint: Joint| {
+                let p = &f["joints_m"][joint.index()];
+                nalgebra::Vector3::new(
+                    p[0].as_f64().unwrap(),
+                    p[1].as_f64().unwrap(),
+                    p[2].as_f64().unwrap(),
+                )
+            };
+            let (a, k) = (j(Joint::RightAnkle), j(Joint::RightKnee));
+            nearer += usize::from((a - k).dot(&a.normalize()) < 0.0);
+            let c = f["diagnostics"]["corrections"].as_array().cloned().unwrap_or_default();
+            marked += usize::from(c.contains(&json!("right_ankle_floor")));
+        }
+        (nearer as f64 / 60.0, marked as f64 / 60.0, stderr(&o))
+    };
+    let (nearer, marked, notes) = lift(&[]);
+    let (nearer_off, marked_off, _) = lift(&["--params", off.to_str().unwrap()]);
+    assert!(nearer >= 0.9 && marked >= 0.5, "{nearer} {marked}");
+    assert!(nearer_off <= 0.1 && marked_off == 0.0, "{nearer_off} {marked_off}");
+    assert!(notes.contains("under the floor"), "{notes}");
+}

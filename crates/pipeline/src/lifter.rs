@@ -59,6 +59,10 @@ pub struct Corrections {
     /// Left and right wrist moved to the front of the Neck
     /// (`Params::corrections.wrist_front`; not in the paper).
     pub wrists: [bool; 2],
+    /// Left and right ankle moved above the floor under the clip
+    /// ([`crate::scene::floor_ankles`], `Params::floor_ankles_pitch_deg`; not
+    /// in the paper).
+    pub floor_ankles: [bool; 2],
 }
 
 impl Default for Corrections {
@@ -73,6 +77,7 @@ impl Default for Corrections {
             head: Correction::Kept,
             ankles: [false; 2],
             wrists: [false; 2],
+            floor_ankles: [false; 2],
         }
     }
 }

@@ -151,6 +151,14 @@ pub struct Params {
     /// 97.9 → 93.0 mm; docs/pipeline.md), for twice the lifting time. Off with
     /// `interval` above 1. Default: on.
     pub both_directions: bool,
+    /// For whole clips: after the lift, each ankle that lies deeper than its
+    /// knee and under the floor moves to its depth flip about the knee
+    /// ([`crate::scene::floor_ankles`]; not in the paper; docs/pipeline.md,
+    /// "Ankles above the floor"). The floor's normal is that of a camera
+    /// pitched this many degrees below level, without roll, unless the
+    /// camera's mounting is known (`g2opose lift --camera-pitch`), and its
+    /// height comes from the clip's ankles. `None`: off. Default: 20.
+    pub floor_ankles_pitch_deg: Option<f64>,
     /// For whole clips ([`crate::lift_clip`]; not the streaming `Lifter`): hold
     /// each frame's Waist at the depth where the person is, instead of at
     /// `supposed_depth_m` (not in the paper, which assumes the person stays at
@@ -405,6 +413,7 @@ impl Default for Params {
             refit_noise_px: 0.19,
             refit_cauchy_spine: 0.005,
             both_directions: true,
+            floor_ankles_pitch_deg: Some(20.0),
             depth_window_s: 1.0,
             depth_quantile: 1.0,
             depth_smoothing_s: 1.0,
@@ -479,8 +488,8 @@ impl Params {
     /// ankle and wrist rules, the knee and elbow terms and the orientation
     /// weight chosen with them, the anthropometric bounds, exact bone
     /// lengths, the thighs' reach, whole-clip smoothing, the backward pass, the
-    /// depth track, the warm damping, the reprojection kernel), so the paper
-    /// can be reproduced.
+    /// ankles above the floor, the depth track, the warm damping, the
+    /// reprojection kernel), so the paper can be reproduced.
     /// Where the paper is silent or wrong its decisions stay (the Waist prior,
     /// the weights, the ray initialization); `cargo xtask eval --mode paper`.
     pub fn paper() -> Self {
@@ -514,6 +523,7 @@ impl Params {
         p.keypoint_smoothing_s = 0.0;
         p.refit_anchor = None;
         p.both_directions = false;
+        p.floor_ankles_pitch_deg = None;
         p.depth_window_s = 0.0;
         p.solver_warm_damping = None;
         p.solver_rejection_curvature = 0.0;
@@ -522,7 +532,8 @@ impl Params {
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// backward pass, which needs the frames after the one it shapes; the
+    /// backward pass and the ankles above the floor, which need the frames
+    /// after the one they shape; the
     /// keypoint smoothing, the depth track and the legs' reach come from the
     /// frames so far ([`Params::causal`]), and
     /// `clip_smoothing_s` and the refit after it are those of a stream
@@ -530,7 +541,12 @@ impl Params {
     /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
     /// without which a stream's lifted frames are neither smoothed nor refit.
     pub fn streaming() -> Self {
-        Self { both_directions: false, causal: true, ..Self::default() }
+        Self {
+            both_directions: false,
+            floor_ankles_pitch_deg: None,
+            causal: true,
+            ..Self::default()
+        }
     }
 
     /// Whether [`crate::lift_clip`] lifts a clip backward too:
@@ -581,6 +597,11 @@ impl Params {
             && !prior.iter().all(|p| p.is_finite() && *p > 0.0)
         {
             return bad("proportion_prior", "every proportion must be a positive number");
+        }
+        if let Some(p) = self.floor_ankles_pitch_deg
+            && !(p.is_finite() && (-90.0..=90.0).contains(&p))
+        {
+            return bad("floor_ankles_pitch_deg", "must be between -90 and 90 degrees");
         }
         if !(self.velocity_warm_start.is_finite()
             && (0.0..=2.0).contains(&self.velocity_warm_start))

@@ -8,7 +8,9 @@
 //! knee) by foot contact with a given floor, the knee hinge and a switching
 //! cost; `cargo xtask eval --oracle-floor` uses it with the true floor to
 //! measure what a floor could give (docs/pipeline.md: under 2 mm on top of the
-//! ankle rule, so no floor estimator is built yet). Every candidate keeps each
+//! ankle rule). [`floor_ankles`] is the one floor rule of the default: a whole
+//! clip's ankles that lie under the floor its unambiguous ankles place move to
+//! their other depth solution. Every candidate keeps each
 //! joint on its camera ray and each bone's length, so the 2D projection is
 //! unchanged. [`farthest_depth`] is the farthest a skeleton reaches every
 //! ray, and [`depth_track`] the Waist's depth over a whole clip from it, which
@@ -138,6 +140,88 @@ pub fn floor_under_clip(
         f.pose.as_ref().map(|p| (p, shown))
     });
     floor_under(poses, up, spine_m)
+}
+
+/// An ankle whose two depth solutions about its knee lie at most this far
+/// apart, metres, places the floor in [`floor_ankles`]: where they nearly meet
+/// (the shin square to the camera ray) its height is the same on either, so a
+/// wrong depth side cannot pull the floor down.
+pub const FLOOR_ANKLE_AMBIGUITY_M: f64 = 0.1;
+
+/// How far below the floor, metres, an ankle may lie before [`floor_ankles`]
+/// moves it to its other solution.
+pub const FLOOR_ANKLE_MARGIN_M: f64 = 0.05;
+
+/// What [`floor_ankles`] did to a clip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorAnkles {
+    /// The floor under the clip's unambiguous ankles.
+    pub floor: Floor,
+    /// How many ankles it moved, over all frames.
+    pub moved: usize,
+}
+
+/// Ankles above the floor (not in the paper; docs/pipeline.md, "Ankles above
+/// the floor"): in a whole lifted clip, each ankle that lies deeper than its
+/// knee and more than [`FLOOR_ANKLE_MARGIN_M`] below the floor moves to its
+/// depth flip about the knee when that lies higher, and the frame's
+/// `corrections.floor_ankles` says so. The ankle rule
+/// (`corrections.ankle_deeper`) puts every ankle deeper than its knee, right
+/// for a camera above the knees that looks down along a standing shin, wrong
+/// for a shin that lies along the floor towards the camera (sitting on it):
+/// there the deeper solution lies under the floor.
+///
+/// The floor has normal `up` and lies under the ankles that
+/// [`FLOOR_ANKLE_AMBIGUITY_M`] calls unambiguous (of those detected in
+/// `keypoints`), as [`floor_under`] places it. Each ankle moves alone, a leaf:
+/// its pixel and its shin's length are kept. `None`, and nothing moved, when
+/// fewer than [`MIN_FLOOR_FRAMES`] frames show such an ankle.
+pub fn floor_ankles(
+    frames: &mut [crate::Frame],
+    keypoints: &[skeleton::Pose2],
+    up: Unit<Vector3<f64>>,
+    spine_m: f64,
+) -> Option<FloorAnkles> {
+    const ANKLES: [Joint; 2] = [Joint::LeftAnkle, Joint::RightAnkle];
+    let poses = frames.iter().zip(keypoints).filter_map(|(f, k)| {
+        let pose = f.pose.as_ref()?;
+        let shown = ANKLES.map(|a| {
+            k.get(a).is_some()
+                && a.parent().is_some_and(|knee| {
+                    solutions_apart(&pose.get(a), &pose.get(knee))
+                        .is_some_and(|d| d <= FLOOR_ANKLE_AMBIGUITY_M)
+                })
+        });
+        Some((pose, shown))
+    });
+    let floor = floor_under(poses, up, spine_m)?;
+    let mut moved = 0;
+    for f in frames {
+        let Some(pose) = &mut f.pose else { continue };
+        for (k, ankle) in ANKLES.into_iter().enumerate() {
+            let Some(knee) = ankle.parent() else { continue };
+            let (a, b) = (pose.get(ankle), pose.get(knee));
+            let height = floor.height(&a);
+            let under = height.is_finite() && height < -FLOOR_ANKLE_MARGIN_M;
+            if !under || (a - b).dot(&a.coords) <= 0.0 {
+                continue;
+            }
+            if let Some(flip) = dual_point(&a, &b).filter(|d| floor.height(d) > height) {
+                pose.positions_m[ankle.index()] = flip;
+                f.diagnostics.corrections.floor_ankles[k] = true;
+                moved += 1;
+            }
+        }
+    }
+    Some(FloorAnkles { floor, moved })
+}
+
+/// The distance between a joint's two solutions on its camera ray at its
+/// distance from `parent`: twice the joint's offset from the ray's point
+/// nearest `parent`. `None` at the camera centre.
+fn solutions_apart(joint: &Point3<f64>, parent: &Point3<f64>) -> Option<f64> {
+    let ray = Ray::through(joint)?;
+    Some(2.0 * (joint - parent).dot(&ray.direction).abs())
 }
 
 /// Weights of [`choose_legs`], metres of floor distance.

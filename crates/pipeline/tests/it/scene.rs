@@ -6,8 +6,9 @@ use camera::dual_point;
 use constraints::Side;
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
 use pipeline::scene::{
-    ANKLE_HEIGHT_SPINE, DepthFollower, Floor, LegChoice, MIN_FLOOR_FRAMES, choose_legs,
-    deeper_leaf, depth_track, farthest_depth, leg_candidates, mounting_up, torso_up,
+    ANKLE_HEIGHT_SPINE, DepthFollower, FLOOR_ANKLE_AMBIGUITY_M, Floor, LegChoice, MIN_FLOOR_FRAMES,
+    choose_legs, deeper_leaf, depth_track, farthest_depth, floor_ankles, leg_candidates,
+    mounting_up, torso_up,
 };
 use pipeline::{Params, recover_proportions, synthetic};
 use proptest::prelude::*;
@@ -922,4 +923,86 @@ fn a_warmed_up_follower_gives_its_warm_up_a_clips_depths_and_goes_on_as_if_pushe
     for f in rest {
         assert_eq!(warmed.push(f), pushed.push(f));
     }
+}
+
+/// Lifted frames of `poses`, every joint detected.
+fn lifted(poses: &[Pose3]) -> (Vec<pipeline::Frame>, Vec<skeleton::Pose2>) {
+    let cam = camera();
+    let frames = poses
+        .iter()
+        .map(|p| pipeline::Frame { pose: Some(*p), diagnostics: Default::default() })
+        .collect();
+    (frames, poses.iter().map(|p| project(&cam, p)).collect())
+}
+
+proptest! {
+    /// The deeper solution of a shin that lies along the floor towards the
+    /// camera lies under the floor: it comes back, and nothing else moves.
+    #[test]
+    fn an_ankle_under_the_floor_comes_back_to_its_other_side(
+        pitch in 5.0f64..35.0,
+        given in 0.0f64..1.0,
+    ) {
+        let truth: Vec<Pose3> = (0..30).map(|i| synthetic::seated_on_floor(i, pitch)).collect();
+        let (mut frames, keypoints) = lifted(&truth);
+        // The ankle rule's mistake: the right ankle on its deeper solution.
+        for f in &mut frames {
+            let p = f.pose.as_mut().unwrap();
+            let (a, k) = (p.get(Joint::RightAnkle), p.get(Joint::RightKnee));
+            p.positions_m[Joint::RightAnkle.index()] = dual_point(&a, &k).unwrap();
+        }
+        // The floor's normal from the mounting, or a rough one: a few degrees
+        // off still places the floor near enough at the person.
+        let up = mounting_up(pitch + 10.0 * (given - 0.5), 0.0);
+        let spine = synthetic::LENGTHS_M[0];
+        let done = floor_ankles(&mut frames, &keypoints, up, spine).unwrap();
+        prop_assert_eq!(done.moved, truth.len());
+        for (f, t) in frames.iter().zip(&truth) {
+            let p = f.pose.unwrap();
+            for j in Joint::ALL {
+                prop_assert!((p.get(j) - t.get(j)).norm() < 1e-9, "{:?}", j);
+            }
+            prop_assert_eq!(f.diagnostics.corrections.floor_ankles, [false, true]);
+        }
+        // Again: nothing left under the floor.
+        prop_assert_eq!(floor_ankles(&mut frames, &keypoints, up, spine).unwrap().moved, 0);
+    }
+
+    /// A standing, walking person's ankles stay where they are: their floor
+    /// lies under them. (From 5 m on, the walk's shins cross square to their
+    /// rays in enough frames to place it; nearer, the rays look down along
+    /// them and there is no floor.)
+    #[test]
+    fn a_walk_keeps_its_ankles(pitch in 0.0f64..30.0, depth in 5.0f64..8.0) {
+        let truth = mounted(&synthetic::motion(300, depth), pitch, 0.0);
+        let (mut frames, keypoints) = lifted(&truth);
+        let up = mounting_up(pitch, 0.0);
+        let done = floor_ankles(&mut frames, &keypoints, up, synthetic::LENGTHS_M[0]).unwrap();
+        prop_assert_eq!(done.moved, 0);
+        prop_assert!(frames.iter().zip(&truth).all(|(f, t)| f.pose.as_ref() == Some(t)));
+    }
+}
+
+#[test]
+fn without_an_unambiguous_ankle_the_floor_is_not_placed_and_nothing_moves() {
+    let truth: Vec<Pose3> = (0..30).map(|i| synthetic::seated_on_floor(i, 15.0)).collect();
+    let (mut frames, mut keypoints) = lifted(&truth);
+    // The left ankles, whose solutions meet, undetected: the right ankles'
+    // solutions lie far apart, so no frame places the floor.
+    for k in &mut keypoints {
+        k.joints[Joint::LeftAnkle.index()] = None;
+    }
+    let (a, k) = (truth[0].get(Joint::RightAnkle), truth[0].get(Joint::RightKnee));
+    assert!((a - dual_point(&a, &k).unwrap()).norm() > FLOOR_ANKLE_AMBIGUITY_M);
+    let before = frames.clone();
+    assert_eq!(floor_ankles(&mut frames, &keypoints, mounting_up(15.0, 0.0), 0.48), None);
+    assert_eq!(frames, before);
+    // Too few frames.
+    let (mut few, keypoints) = lifted(&truth[..MIN_FLOOR_FRAMES - 1]);
+    assert_eq!(floor_ankles(&mut few, &keypoints, mounting_up(15.0, 0.0), 0.48), None);
+    // Gaps are skipped, and a spine that is not a number places no floor.
+    let (mut frames, keypoints) = lifted(&truth);
+    frames[3].pose = None;
+    assert!(floor_ankles(&mut frames, &keypoints, mounting_up(15.0, 0.0), 0.48).is_some());
+    assert_eq!(floor_ankles(&mut frames, &keypoints, mounting_up(15.0, 0.0), f64::NAN), None);
 }
