@@ -813,11 +813,18 @@ fn finish_view(
     o: &Options,
 ) -> Vec<pipeline::Frame> {
     let mut frames = out.to_vec();
-    // A whole clip's ankles above its floor, as `g2opose lift` without
-    // `--camera-pitch` places it.
-    if let Some(pitch) = params.floor_ankles_pitch_deg.filter(|_| !params.causal) {
+    // The ankles above the floor, as `g2opose lift` without `--camera-pitch`
+    // places it: under the whole clip, or in a stream under the frames so far.
+    if let Some(pitch) = params.floor_ankles_pitch_deg {
         let up = pipeline::scene::mounting_up(pitch, 0.0);
-        pipeline::scene::floor_ankles(&mut frames, view.inputs(params), up, lengths[0]);
+        if params.causal {
+            let mut floor = pipeline::scene::FloorFollower::new(up, lengths[0]);
+            for (f, k) in frames.iter_mut().zip(view.inputs(params)) {
+                floor.push(f, k);
+            }
+        } else {
+            pipeline::scene::floor_ankles(&mut frames, view.inputs(params), up, lengths[0]);
+        }
     }
     // A stream (`Params::causal`) is smoothed only when written late.
     if params.clip_smoothing_s > 0.0 && (o.lag.is_some() || !params.causal) {
@@ -833,7 +840,8 @@ fn finish_view(
                     lag,
                     *lengths,
                 );
-                let mut v: Vec<pipeline::Frame> = out.iter().filter_map(|f| s.push(*f)).collect();
+                let mut v: Vec<pipeline::Frame> =
+                    frames.iter().filter_map(|f| s.push(*f)).collect();
                 v.extend(s.finish());
                 // A stream refits each frame as it leaves the smoothing, with
                 // the keypoint noise of its warm-up's raw 2D.

@@ -10,7 +10,8 @@
 //! its Waist following the person's depth from the frames so far
 //! (`pipeline::scene::DepthFollower`), and, where the warm-up's 2D jitters,
 //! each frame's keypoints smoothed over the frames before it
-//! (`pipeline::scene::KeypointFollower`).
+//! (`pipeline::scene::KeypointFollower`), and its ankles above the floor under
+//! the frames so far (`pipeline::scene::FloorFollower`).
 
 use std::collections::VecDeque;
 use std::io::{BufRead, Write};
@@ -18,7 +19,7 @@ use std::path::Path;
 
 use camera::Camera;
 use pipeline::refit::Refitter;
-use pipeline::scene::{DepthFollower, FixedLag, KeypointFollower};
+use pipeline::scene::{DepthFollower, FixedLag, FloorFollower, KeypointFollower};
 use pipeline::{Frame, Lifter, Params, bone_lengths};
 use serde_json::json;
 use skeleton::{HeadPoint, Joint, Layout, Pose2};
@@ -116,6 +117,9 @@ struct Tracked {
     lifter: Lifter,
     depth: Option<DepthFollower>,
     keypoints: Option<KeypointFollower>,
+    /// The ankles above the floor under the frames so far
+    /// (`Params::floor_ankles_pitch_deg`).
+    floor: Option<FloorFollower>,
     /// Frames lifted so far, the warm-up's included.
     lifted: usize,
 }
@@ -153,9 +157,14 @@ impl Tracked {
     fn lift_next(&mut self, frame: &Pose2) -> Result<Frame, Error> {
         let index = self.lifted;
         self.lifted += 1;
-        self.lifter
+        let mut lifted = self
+            .lifter
             .lift(frame)
-            .map_err(|e| Error::input(Path::new("<stdin>"), format!("frame {index}: {e}")))
+            .map_err(|e| Error::input(Path::new("<stdin>"), format!("frame {index}: {e}")))?;
+        if let Some(floor) = self.floor.as_mut() {
+            floor.push(&mut lifted, frame);
+        }
+        Ok(lifted)
     }
 }
 
@@ -284,7 +293,14 @@ pub(crate) fn run(
                 ));
             }
             let lag = (o.lag_s * fps).round() as usize;
-            let mut l = Tracked { lifter: l, depth, keypoints, lifted: 0 };
+            let floor = o.params.floor_ankles_pitch_deg.map(|pitch| {
+                let up = match o.mounting {
+                    Some(m) => pipeline::scene::mounting_up(m.pitch_deg, m.roll_deg),
+                    None => pipeline::scene::mounting_up(pitch, 0.0),
+                };
+                FloorFollower::new(up, lengths[0])
+            });
+            let mut l = Tracked { lifter: l, depth, keypoints, floor, lifted: 0 };
             // The held frames are lifted before the header: with a mounting,
             // the floor under them sets the scale of the whole stream.
             let lifted = l.warm_up(&frames)?;

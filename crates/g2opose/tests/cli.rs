@@ -2714,4 +2714,37 @@ fn an_ankle_under_the_floor_comes_back_above_it() {
     assert!(nearer >= 0.9 && marked >= 0.5, "{nearer} {marked}");
     assert!(nearer_off <= 0.1 && marked_off == 0.0, "{nearer_off} {marked_off}");
     assert!(notes.contains("under the floor"), "{notes}");
+    // As a stream: the floor under the frames so far, from the warm-up on.
+    let file = json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "frames": frames});
+    let stream = |extra: &[&str]| {
+        let mut args = vec!["lift", "-q", "-i", "-", "-c", camera.to_str().unwrap()];
+        args.extend(["--to", "jsonl", "--fps", "25"]);
+        args.extend(extra);
+        let o = run_with_stdin(&args, &jsonl_lines(&file));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let lines: Vec<Value> = String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines.len(), 61);
+        let nearer = lines[1..]
+            .iter()
+            .filter(|f| {
+                let j = |joint: Joint| {
+                    let p = &f["joints_m"][joint.index()];
+                    nalgebra::Vector3::new(
+                        p[0].as_f64().unwrap(),
+                        p[1].as_f64().unwrap(),
+                        p[2].as_f64().unwrap(),
+                    )
+                };
+                let (a, k) = (j(Joint::RightAnkle), j(Joint::RightKnee));
+                (a - k).dot(&a.normalize()) < 0.0
+            })
+            .count();
+        nearer as f64 / 60.0
+    };
+    let (on, off) = (stream(&[]), stream(&["--params", off.to_str().unwrap()]));
+    assert!(on >= 0.8 && off <= 0.1, "{on} {off}");
 }

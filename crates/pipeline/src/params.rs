@@ -151,13 +151,15 @@ pub struct Params {
     /// 97.9 → 93.0 mm; docs/pipeline.md), for twice the lifting time. Off with
     /// `interval` above 1. Default: on.
     pub both_directions: bool,
-    /// For whole clips: after the lift, each ankle that lies deeper than its
-    /// knee and under the floor moves to its depth flip about the knee
-    /// ([`crate::scene::floor_ankles`]; not in the paper; docs/pipeline.md,
-    /// "Ankles above the floor"). The floor's normal is that of a camera
-    /// pitched this many degrees below level, without roll, unless the
-    /// camera's mounting is known (`g2opose lift --camera-pitch`), and its
-    /// height comes from the clip's ankles. `None`: off. Default: 20.
+    /// After the lift, each ankle that lies deeper than its knee and under the
+    /// floor moves to its depth flip about the knee (not in the paper;
+    /// docs/pipeline.md, "Ankles above the floor"): in a whole clip under the
+    /// clip's floor ([`crate::scene::floor_ankles`]), in a stream under the
+    /// frames' so far ([`crate::scene::FloorFollower`]). The floor's normal
+    /// is that of a camera pitched this many degrees below level, without
+    /// roll, unless the camera's mounting is known (`g2opose lift
+    /// --camera-pitch`), and its height comes from the ankles. `None`: off.
+    /// Default: 20.
     pub floor_ankles_pitch_deg: Option<f64>,
     /// For whole clips ([`crate::lift_clip`]; not the streaming `Lifter`): hold
     /// each frame's Waist at the depth where the person is, instead of at
@@ -532,8 +534,7 @@ impl Params {
     }
 
     /// The streaming lifter with every rule of [`Params::default`] but the
-    /// backward pass and the ankles above the floor, which need the frames
-    /// after the one they shape; the
+    /// backward pass, which needs the frames after the one it shapes; the
     /// keypoint smoothing, the depth track and the legs' reach come from the
     /// frames so far ([`Params::causal`]), and
     /// `clip_smoothing_s` and the refit after it are those of a stream
@@ -541,12 +542,7 @@ impl Params {
     /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
     /// without which a stream's lifted frames are neither smoothed nor refit.
     pub fn streaming() -> Self {
-        Self {
-            both_directions: false,
-            floor_ankles_pitch_deg: None,
-            causal: true,
-            ..Self::default()
-        }
+        Self { both_directions: false, causal: true, ..Self::default() }
     }
 
     /// Whether [`crate::lift_clip`] lifts a clip backward too:

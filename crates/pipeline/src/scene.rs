@@ -182,38 +182,110 @@ pub fn floor_ankles(
     up: Unit<Vector3<f64>>,
     spine_m: f64,
 ) -> Option<FloorAnkles> {
-    const ANKLES: [Joint; 2] = [Joint::LeftAnkle, Joint::RightAnkle];
     let poses = frames.iter().zip(keypoints).filter_map(|(f, k)| {
         let pose = f.pose.as_ref()?;
-        let shown = ANKLES.map(|a| {
-            k.get(a).is_some()
-                && a.parent().is_some_and(|knee| {
-                    solutions_apart(&pose.get(a), &pose.get(knee))
-                        .is_some_and(|d| d <= FLOOR_ANKLE_AMBIGUITY_M)
-                })
-        });
-        Some((pose, shown))
+        Some((pose, unambiguous_ankles(pose, k)))
     });
     let floor = floor_under(poses, up, spine_m)?;
-    let mut moved = 0;
-    for f in frames {
-        let Some(pose) = &mut f.pose else { continue };
-        for (k, ankle) in ANKLES.into_iter().enumerate() {
-            let Some(knee) = ankle.parent() else { continue };
-            let (a, b) = (pose.get(ankle), pose.get(knee));
-            let height = floor.height(&a);
-            let under = height.is_finite() && height < -FLOOR_ANKLE_MARGIN_M;
-            if !under || (a - b).dot(&a.coords) <= 0.0 {
-                continue;
-            }
-            if let Some(flip) = dual_point(&a, &b).filter(|d| floor.height(d) > height) {
-                pose.positions_m[ankle.index()] = flip;
-                f.diagnostics.corrections.floor_ankles[k] = true;
-                moved += 1;
+    let moved = frames.iter_mut().map(|f| ankles_above(f, &floor)).sum();
+    Some(FloorAnkles { floor, moved })
+}
+
+/// The most frames whose ankles [`FloorFollower`] keeps (a minute at 50 frames
+/// per second): after them its floor stays where they put it.
+pub const FLOOR_FOLLOWER_FRAMES: usize = 3000;
+
+/// [`floor_ankles`] for a stream: each frame's ankles against the floor under
+/// the unambiguous ankles of the frames so far, its own included, once
+/// [`MIN_FLOOR_FRAMES`] frames have shown one; no floor and nothing moved
+/// before that. After the last frame of a clip (of at most
+/// [`FLOOR_FOLLOWER_FRAMES`] frames that show such an ankle) its floor is the
+/// one [`floor_ankles`] places under the whole clip. Its memory is allocated
+/// once.
+#[derive(Clone, Debug)]
+pub struct FloorFollower {
+    up: Unit<Vector3<f64>>,
+    spine_m: f64,
+    /// Each frame's lower unambiguous ankle height along `up`, ascending.
+    heights: Vec<f64>,
+}
+
+impl FloorFollower {
+    /// A follower with the floor's normal `up`, for a person of spine `spine_m`.
+    pub fn new(up: Unit<Vector3<f64>>, spine_m: f64) -> Self {
+        Self { up, spine_m, heights: Vec::with_capacity(FLOOR_FOLLOWER_FRAMES) }
+    }
+
+    /// Adds `frame` (lifted from `keypoints`) and moves its ankles that lie
+    /// under the floor so far; returns how many it moved.
+    pub fn push(&mut self, frame: &mut crate::Frame, keypoints: &skeleton::Pose2) -> usize {
+        if let Some(pose) = &frame.pose
+            && self.heights.len() < FLOOR_FOLLOWER_FRAMES
+        {
+            let shown = unambiguous_ankles(pose, keypoints);
+            let lowest = [Joint::LeftAnkle, Joint::RightAnkle]
+                .iter()
+                .zip(shown)
+                .filter(|(_, s)| *s)
+                .map(|(j, _)| self.up.dot(&pose.get(*j).coords))
+                .filter(|h| h.is_finite())
+                .reduce(f64::min);
+            if let Some(h) = lowest {
+                let at = self.heights.partition_point(|&x| x < h);
+                self.heights.insert(at, h);
             }
         }
+        match self.floor() {
+            Some(floor) => ankles_above(frame, &floor),
+            None => 0,
+        }
     }
-    Some(FloorAnkles { floor, moved })
+
+    /// The floor so far: as [`floor_under`] places it under the frames' lower
+    /// unambiguous ankles.
+    pub fn floor(&self) -> Option<Floor> {
+        let n = self.heights.len();
+        if n < MIN_FLOOR_FRAMES || !self.spine_m.is_finite() {
+            return None;
+        }
+        let contact = self.heights[((n - 1) as f64 * FLOOR_ANKLE_QUANTILE).round() as usize];
+        Some(Floor { up: self.up, offset: contact - ANKLE_HEIGHT_SPINE * self.spine_m })
+    }
+}
+
+/// Which of a pose's ankles (left, right) are detected in `keypoints` and
+/// lie within [`FLOOR_ANKLE_AMBIGUITY_M`] of their other solution.
+fn unambiguous_ankles(pose: &Pose3, keypoints: &skeleton::Pose2) -> [bool; 2] {
+    [Joint::LeftAnkle, Joint::RightAnkle].map(|a| {
+        keypoints.get(a).is_some()
+            && a.parent().is_some_and(|knee| {
+                solutions_apart(&pose.get(a), &pose.get(knee))
+                    .is_some_and(|d| d <= FLOOR_ANKLE_AMBIGUITY_M)
+            })
+    })
+}
+
+/// Moves each ankle of `frame` that lies deeper than its knee and more than
+/// [`FLOOR_ANKLE_MARGIN_M`] under `floor` to its flip about the knee when that
+/// lies higher, marking it; returns how many moved.
+fn ankles_above(frame: &mut crate::Frame, floor: &Floor) -> usize {
+    let Some(pose) = &mut frame.pose else { return 0 };
+    let mut moved = 0;
+    for (k, ankle) in [Joint::LeftAnkle, Joint::RightAnkle].into_iter().enumerate() {
+        let Some(knee) = ankle.parent() else { continue };
+        let (a, b) = (pose.get(ankle), pose.get(knee));
+        let height = floor.height(&a);
+        let under = height.is_finite() && height < -FLOOR_ANKLE_MARGIN_M;
+        if !under || (a - b).dot(&a.coords) <= 0.0 {
+            continue;
+        }
+        if let Some(flip) = dual_point(&a, &b).filter(|d| floor.height(d) > height) {
+            pose.positions_m[ankle.index()] = flip;
+            frame.diagnostics.corrections.floor_ankles[k] = true;
+            moved += 1;
+        }
+    }
+    moved
 }
 
 /// The distance between a joint's two solutions on its camera ray at its

@@ -68,6 +68,10 @@ fn steady_state_lifting_allocates_nothing() {
     for f in &inputs[..50] {
         keypoints.push(&mut f.clone());
     }
+    let mut floor = pipeline::scene::FloorFollower::new(
+        pipeline::scene::mounting_up(0.0, 0.0),
+        synthetic::LENGTHS_M[0],
+    );
     COUNT.with(|c| c.set(0));
     ON.with(|c| c.set(true));
     let mut returned = 0;
@@ -75,7 +79,8 @@ fn steady_state_lifting_allocates_nothing() {
         let mut f = *f;
         keypoints.push(&mut f);
         follow(&mut lifter, &f);
-        let lifted = lifter.lift(&f).unwrap();
+        let mut lifted = lifter.lift(&f).unwrap();
+        floor.push(&mut lifted, &f);
         if let Some(mut out) = smoother.push(lifted) {
             refit.refit(&mut out, &inputs[i - 10]);
             returned += 1;

@@ -6,9 +6,9 @@ use camera::dual_point;
 use constraints::Side;
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
 use pipeline::scene::{
-    ANKLE_HEIGHT_SPINE, DepthFollower, FLOOR_ANKLE_AMBIGUITY_M, Floor, LegChoice, MIN_FLOOR_FRAMES,
-    choose_legs, deeper_leaf, depth_track, farthest_depth, floor_ankles, leg_candidates,
-    mounting_up, torso_up,
+    ANKLE_HEIGHT_SPINE, DepthFollower, FLOOR_ANKLE_AMBIGUITY_M, Floor, FloorFollower, LegChoice,
+    MIN_FLOOR_FRAMES, choose_legs, deeper_leaf, depth_track, farthest_depth, floor_ankles,
+    leg_candidates, mounting_up, torso_up,
 };
 use pipeline::{Params, recover_proportions, synthetic};
 use proptest::prelude::*;
@@ -966,6 +966,31 @@ proptest! {
         }
         // Again: nothing left under the floor.
         prop_assert_eq!(floor_ankles(&mut frames, &keypoints, up, spine).unwrap().moved, 0);
+    }
+
+    /// A stream's floor is the frames' so far: no ankle moves before
+    /// `MIN_FLOOR_FRAMES` frames show an unambiguous one, every one after,
+    /// and after the last frame the floor is the whole clip's.
+    #[test]
+    fn a_streams_floor_is_the_frames_so_far_and_ends_at_the_clips(pitch in 5.0f64..35.0) {
+        let truth: Vec<Pose3> = (0..30).map(|i| synthetic::seated_on_floor(i, pitch)).collect();
+        let (mut frames, keypoints) = lifted(&truth);
+        for f in &mut frames {
+            let p = f.pose.as_mut().unwrap();
+            let (a, k) = (p.get(Joint::RightAnkle), p.get(Joint::RightKnee));
+            p.positions_m[Joint::RightAnkle.index()] = dual_point(&a, &k).unwrap();
+        }
+        let (up, spine) = (mounting_up(pitch, 0.0), synthetic::LENGTHS_M[0]);
+        let mut clip = frames.clone();
+        let whole = floor_ankles(&mut clip, &keypoints, up, spine).unwrap();
+        let mut follower = FloorFollower::new(up, spine);
+        for (i, (f, k)) in frames.iter_mut().zip(&keypoints).enumerate() {
+            let moved = follower.push(f, k);
+            prop_assert_eq!(moved, usize::from(i + 1 >= MIN_FLOOR_FRAMES), "frame {}", i);
+            prop_assert_eq!(f.diagnostics.corrections.floor_ankles[1], moved == 1);
+        }
+        prop_assert_eq!(follower.floor(), Some(whole.floor));
+        prop_assert_eq!(&frames[MIN_FLOOR_FRAMES..], &clip[MIN_FLOOR_FRAMES..]);
     }
 
     /// A standing, walking person's ankles stay where they are: their floor
