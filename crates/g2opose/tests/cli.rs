@@ -2659,6 +2659,21 @@ fn a_crowd_on_one_floor_comes_out_at_its_true_depths() {
     }
 }
 
+/// Whether a lifted frame's right ankle lies nearer the camera than its knee
+/// along its ray.
+fn right_ankle_nearer(frame: &Value) -> bool {
+    let j = |joint: Joint| {
+        let p = &frame["joints_m"][joint.index()];
+        nalgebra::Vector3::new(
+            p[0].as_f64().unwrap(),
+            p[1].as_f64().unwrap(),
+            p[2].as_f64().unwrap(),
+        )
+    };
+    let (a, k) = (j(Joint::RightAnkle), j(Joint::RightKnee));
+    (a - k).dot(&a.normalize()) < 0.0
+}
+
 /// A person sitting on the floor with a shin along it towards the camera
 /// (`pipeline::synthetic::seated_on_floor`), as a file of model keypoints:
 /// the ankle rule alone puts that ankle on its deeper side, under the floor;
@@ -2694,16 +2709,7 @@ fn an_ankle_under_the_floor_comes_back_above_it() {
         let frames = one(&v)["frames"].as_array().unwrap().clone();
         let (mut nearer, mut marked) = (0, 0);
         for f in &frames {
-            let j = |joint: Joint| {
-                let p = &f["joints_m"][joint.index()];
-                nalgebra::Vector3::new(
-                    p[0].as_f64().unwrap(),
-                    p[1].as_f64().unwrap(),
-                    p[2].as_f64().unwrap(),
-                )
-            };
-            let (a, k) = (j(Joint::RightAnkle), j(Joint::RightKnee));
-            nearer += usize::from((a - k).dot(&a.normalize()) < 0.0);
+            nearer += usize::from(right_ankle_nearer(f));
             let c = f["diagnostics"]["corrections"].as_array().cloned().unwrap_or_default();
             marked += usize::from(c.contains(&json!("right_ankle_floor")));
         }
@@ -2728,21 +2734,7 @@ fn an_ankle_under_the_floor_comes_back_above_it() {
             .map(|l| serde_json::from_str(l).unwrap())
             .collect();
         assert_eq!(lines.len(), 61);
-        let nearer = lines[1..]
-            .iter()
-            .filter(|f| {
-                let j = |joint: Joint| {
-                    let p = &f["joints_m"][joint.index()];
-                    nalgebra::Vector3::new(
-                        p[0].as_f64().unwrap(),
-                        p[1].as_f64().unwrap(),
-                        p[2].as_f64().unwrap(),
-                    )
-                };
-                let (a, k) = (j(Joint::RightAnkle), j(Joint::RightKnee));
-                (a - k).dot(&a.normalize()) < 0.0
-            })
-            .count();
+        let nearer = lines[1..].iter().filter(|f| right_ankle_nearer(f)).count();
         nearer as f64 / 60.0
     };
     let (on, off) = (stream(&[]), stream(&["--params", off.to_str().unwrap()]));

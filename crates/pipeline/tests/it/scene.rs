@@ -935,6 +935,20 @@ fn lifted(poses: &[Pose3]) -> (Vec<pipeline::Frame>, Vec<skeleton::Pose2>) {
     (frames, poses.iter().map(|p| project(&cam, p)).collect())
 }
 
+/// 30 frames of `synthetic::seated_on_floor` lifted with the ankle rule's
+/// mistake: the right ankle, whose shin lies along the floor towards the
+/// camera, on its deeper solution. The truth, the frames, their keypoints.
+fn seated_deeper(pitch: f64) -> (Vec<Pose3>, Vec<pipeline::Frame>, Vec<skeleton::Pose2>) {
+    let truth: Vec<Pose3> = (0..30).map(|i| synthetic::seated_on_floor(i, pitch)).collect();
+    let (mut frames, keypoints) = lifted(&truth);
+    for f in &mut frames {
+        let p = f.pose.as_mut().unwrap();
+        let (a, k) = (p.get(Joint::RightAnkle), p.get(Joint::RightKnee));
+        p.positions_m[Joint::RightAnkle.index()] = dual_point(&a, &k).unwrap();
+    }
+    (truth, frames, keypoints)
+}
+
 proptest! {
     /// The deeper solution of a shin that lies along the floor towards the
     /// camera lies under the floor: it comes back, and nothing else moves.
@@ -943,14 +957,7 @@ proptest! {
         pitch in 5.0f64..35.0,
         given in 0.0f64..1.0,
     ) {
-        let truth: Vec<Pose3> = (0..30).map(|i| synthetic::seated_on_floor(i, pitch)).collect();
-        let (mut frames, keypoints) = lifted(&truth);
-        // The ankle rule's mistake: the right ankle on its deeper solution.
-        for f in &mut frames {
-            let p = f.pose.as_mut().unwrap();
-            let (a, k) = (p.get(Joint::RightAnkle), p.get(Joint::RightKnee));
-            p.positions_m[Joint::RightAnkle.index()] = dual_point(&a, &k).unwrap();
-        }
+        let (truth, mut frames, keypoints) = seated_deeper(pitch);
         // The floor's normal from the mounting, or a rough one: a few degrees
         // off still places the floor near enough at the person.
         let up = mounting_up(pitch + 10.0 * (given - 0.5), 0.0);
@@ -973,13 +980,7 @@ proptest! {
     /// and after the last frame the floor is the whole clip's.
     #[test]
     fn a_streams_floor_is_the_frames_so_far_and_ends_at_the_clips(pitch in 5.0f64..35.0) {
-        let truth: Vec<Pose3> = (0..30).map(|i| synthetic::seated_on_floor(i, pitch)).collect();
-        let (mut frames, keypoints) = lifted(&truth);
-        for f in &mut frames {
-            let p = f.pose.as_mut().unwrap();
-            let (a, k) = (p.get(Joint::RightAnkle), p.get(Joint::RightKnee));
-            p.positions_m[Joint::RightAnkle.index()] = dual_point(&a, &k).unwrap();
-        }
+        let (_, mut frames, keypoints) = seated_deeper(pitch);
         let (up, spine) = (mounting_up(pitch, 0.0), synthetic::LENGTHS_M[0]);
         let mut clip = frames.clone();
         let whole = floor_ankles(&mut clip, &keypoints, up, spine).unwrap();
