@@ -81,6 +81,17 @@ fn jsonl_lines(keypoints_file: &Value) -> String {
         .collect()
 }
 
+/// The lines of `g2opose lift -q -i - -c camera --to jsonl --fps 25` and
+/// `extra` on `input`, which must succeed.
+fn stream_25fps(camera: &Path, extra: &[&str], input: &str) -> Vec<Value> {
+    let mut args = vec!["lift", "-q", "-i", "-", "-c", camera.to_str().unwrap()];
+    args.extend(["--to", "jsonl", "--fps", "25"]);
+    args.extend(extra);
+    let o = run_with_stdin(&args, input);
+    assert!(o.status.success(), "{}", stderr(&o));
+    String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
 /// `g2opose lift -i input -c camera` and `extra`.
 fn lift_with(input: &Path, camera: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["lift", "-i", input.to_str().unwrap(), "-c", camera.to_str().unwrap()];
@@ -1327,16 +1338,7 @@ fn a_stream_follows_a_person_walking_up_to_the_camera() {
         })
         .collect();
     let waists = |extra: &[&str]| -> Vec<f64> {
-        let mut args = vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap()];
-        args.extend(["--to", "jsonl", "--fps", "25"]);
-        args.extend(extra);
-        let o = run_with_stdin(&args, &text);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let lines: Vec<Value> = String::from_utf8(o.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
+        let lines = stream_25fps(&camera_file, extra, &text);
         assert_eq!(lines.len(), n + 1);
         lines[1..].iter().map(|f| f["joints_m"][0][2].as_f64().unwrap()).collect()
     };
@@ -2723,16 +2725,7 @@ fn an_ankle_under_the_floor_comes_back_above_it() {
     // As a stream: the floor under the frames so far, from the warm-up on.
     let file = json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "frames": frames});
     let stream = |extra: &[&str]| {
-        let mut args = vec!["lift", "-q", "-i", "-", "-c", camera.to_str().unwrap()];
-        args.extend(["--to", "jsonl", "--fps", "25"]);
-        args.extend(extra);
-        let o = run_with_stdin(&args, &jsonl_lines(&file));
-        assert!(o.status.success(), "{}", stderr(&o));
-        let lines: Vec<Value> = String::from_utf8(o.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
+        let lines = stream_25fps(&camera, extra, &jsonl_lines(&file));
         assert_eq!(lines.len(), 61);
         let nearer = lines[1..].iter().filter(|f| right_ankle_nearer(f)).count();
         nearer as f64 / 60.0
