@@ -574,11 +574,7 @@ pub(crate) fn lift_prepared(
     // (Params::floor_ankles_pitch_deg), then smooth it (Params::clip_smoothing_s);
     // stills are not.
     if !input.stills {
-        if let Some(pitch) = params.floor_ankles_pitch_deg {
-            let up = match options.mounting {
-                Some(m) => pipeline::scene::mounting_up(m.pitch_deg, m.roll_deg),
-                None => pipeline::scene::mounting_up(pitch, 0.0),
-            };
+        if let Some(up) = floor_ankles_up(params, options.mounting) {
             match pipeline::scene::floor_ankles(&mut out, &frames, up, lengths[0]) {
                 Some(f) if f.moved > 0 => notes.push(format!(
                     "{} ankle(s) lay under the floor the clip's ankles place: moved to their other depth side (floor_ankles_pitch_deg)",
@@ -649,6 +645,20 @@ pub(crate) fn lift_prepared(
         lifting_fps: frames.len() as f64 / seconds.max(1e-9),
         floor,
         frames: lifted_frames,
+    })
+}
+
+/// The floor normal of the ankles above the floor
+/// (`Params::floor_ankles_pitch_deg`): the camera's `mounting` when given,
+/// else the supposed pitch without roll; `None` when the rule is off.
+pub(crate) fn floor_ankles_up(
+    params: &Params,
+    mounting: Option<Mounting>,
+) -> Option<nalgebra::Unit<nalgebra::Vector3<f64>>> {
+    let pitch = params.floor_ankles_pitch_deg?;
+    Some(match mounting {
+        Some(m) => pipeline::scene::mounting_up(m.pitch_deg, m.roll_deg),
+        None => pipeline::scene::mounting_up(pitch, 0.0),
     })
 }
 

@@ -293,13 +293,8 @@ pub(crate) fn run(
                 ));
             }
             let lag = (o.lag_s * fps).round() as usize;
-            let floor = o.params.floor_ankles_pitch_deg.map(|pitch| {
-                let up = match o.mounting {
-                    Some(m) => pipeline::scene::mounting_up(m.pitch_deg, m.roll_deg),
-                    None => pipeline::scene::mounting_up(pitch, 0.0),
-                };
-                FloorFollower::new(up, lengths[0])
-            });
+            let floor = lift::floor_ankles_up(&o.params, o.mounting)
+                .map(|up| FloorFollower::new(up, lengths[0]));
             let mut l = Tracked { lifter: l, depth, keypoints, floor, lifted: 0 };
             // The held frames are lifted before the header: with a mounting,
             // the floor under them sets the scale of the whole stream.

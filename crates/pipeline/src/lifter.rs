@@ -60,8 +60,9 @@ pub struct Corrections {
     /// (`Params::corrections.wrist_front`; not in the paper).
     pub wrists: [bool; 2],
     /// Left and right ankle moved above the floor under the clip
-    /// ([`crate::scene::floor_ankles`], `Params::floor_ankles_pitch_deg`; not
-    /// in the paper).
+    /// ([`crate::scene::floor_ankles`]) or, in a stream, under the frames so
+    /// far ([`crate::scene::FloorFollower`]; `Params::floor_ankles_pitch_deg`;
+    /// not in the paper).
     pub floor_ankles: [bool; 2],
 }
 

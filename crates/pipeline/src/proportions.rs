@@ -221,11 +221,16 @@ pub fn spine_length_at_depth(
 /// The `q` quantile of `values` (sorted in place): the value at the nearest
 /// rank, `round((n - 1) q)`; `None` if there are none.
 pub(crate) fn quantile_of(values: &mut [f64], q: f64) -> Option<f64> {
-    if values.is_empty() {
+    values.sort_by(f64::total_cmp);
+    quantile_sorted(values, q)
+}
+
+/// [`quantile_of`] values already in ascending order.
+pub(crate) fn quantile_sorted(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
         return None;
     }
-    values.sort_by(f64::total_cmp);
-    Some(values[((values.len() - 1) as f64 * q).round() as usize])
+    Some(sorted[((sorted.len() - 1) as f64 * q).round() as usize])
 }
 
 /// One frame's term of Eq. 5 at depth 1 (normalized units), if it shows the

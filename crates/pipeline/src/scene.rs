@@ -109,21 +109,31 @@ pub fn floor_under<'a>(
     up: Unit<Vector3<f64>>,
     spine_m: f64,
 ) -> Option<Floor> {
-    let mut heights = Vec::new();
-    for (pose, shown) in poses {
-        let lowest = [Joint::LeftAnkle, Joint::RightAnkle]
-            .iter()
-            .zip(shown)
-            .filter(|(_, s)| *s)
-            .map(|(j, _)| up.dot(&pose.get(*j).coords))
-            .filter(|h| h.is_finite())
-            .reduce(f64::min);
-        heights.extend(lowest);
-    }
-    if heights.len() < MIN_FLOOR_FRAMES || !spine_m.is_finite() {
+    let mut heights: Vec<f64> =
+        poses.into_iter().filter_map(|(pose, shown)| lower_ankle(pose, shown, &up)).collect();
+    heights.sort_by(f64::total_cmp);
+    floor_over(&heights, up, spine_m)
+}
+
+/// The height along `up` of the lower of `pose`'s ankles that are `shown`
+/// (left, right); `None` when none is, or its height is not finite.
+fn lower_ankle(pose: &Pose3, shown: [bool; 2], up: &Unit<Vector3<f64>>) -> Option<f64> {
+    [Joint::LeftAnkle, Joint::RightAnkle]
+        .iter()
+        .zip(shown)
+        .filter(|(_, s)| *s)
+        .map(|(j, _)| up.dot(&pose.get(*j).coords))
+        .filter(|h| h.is_finite())
+        .reduce(f64::min)
+}
+
+/// The floor of [`floor_under`] from its frames' lower-ankle heights in
+/// ascending order.
+fn floor_over(sorted: &[f64], up: Unit<Vector3<f64>>, spine_m: f64) -> Option<Floor> {
+    if sorted.len() < MIN_FLOOR_FRAMES || !spine_m.is_finite() {
         return None;
     }
-    let contact = crate::proportions::quantile_of(&mut heights, FLOOR_ANKLE_QUANTILE)?;
+    let contact = crate::proportions::quantile_sorted(sorted, FLOOR_ANKLE_QUANTILE)?;
     Some(Floor { up, offset: contact - ANKLE_HEIGHT_SPINE * spine_m })
 }
 
@@ -221,19 +231,10 @@ impl FloorFollower {
     pub fn push(&mut self, frame: &mut crate::Frame, keypoints: &skeleton::Pose2) -> usize {
         if let Some(pose) = &frame.pose
             && self.heights.len() < FLOOR_FOLLOWER_FRAMES
+            && let Some(h) = lower_ankle(pose, unambiguous_ankles(pose, keypoints), &self.up)
         {
-            let shown = unambiguous_ankles(pose, keypoints);
-            let lowest = [Joint::LeftAnkle, Joint::RightAnkle]
-                .iter()
-                .zip(shown)
-                .filter(|(_, s)| *s)
-                .map(|(j, _)| self.up.dot(&pose.get(*j).coords))
-                .filter(|h| h.is_finite())
-                .reduce(f64::min);
-            if let Some(h) = lowest {
-                let at = self.heights.partition_point(|&x| x < h);
-                self.heights.insert(at, h);
-            }
+            let at = self.heights.partition_point(|&x| x < h);
+            self.heights.insert(at, h);
         }
         match self.floor() {
             Some(floor) => ankles_above(frame, &floor),
@@ -244,12 +245,7 @@ impl FloorFollower {
     /// The floor so far: as [`floor_under`] places it under the frames' lower
     /// unambiguous ankles.
     pub fn floor(&self) -> Option<Floor> {
-        let n = self.heights.len();
-        if n < MIN_FLOOR_FRAMES || !self.spine_m.is_finite() {
-            return None;
-        }
-        let contact = self.heights[((n - 1) as f64 * FLOOR_ANKLE_QUANTILE).round() as usize];
-        Some(Floor { up: self.up, offset: contact - ANKLE_HEIGHT_SPINE * self.spine_m })
+        floor_over(&self.heights, self.up, self.spine_m)
     }
 }
 
