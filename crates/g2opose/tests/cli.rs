@@ -81,15 +81,19 @@ fn jsonl_lines(keypoints_file: &Value) -> String {
         .collect()
 }
 
-/// The lines of `g2opose lift -q -i - -c camera --to jsonl --fps 25` and
-/// `extra` on `input`, which must succeed.
-fn stream_25fps(camera: &Path, extra: &[&str], input: &str) -> Vec<Value> {
-    let mut args = vec!["lift", "-q", "-i", "-", "-c", camera.to_str().unwrap()];
-    args.extend(["--to", "jsonl", "--fps", "25"]);
+/// `g2opose lift -i - -c camera --to jsonl` and `extra` on `input`, which
+/// must succeed: its lines and its stderr.
+fn stream_lines(camera: &Path, extra: &[&str], input: &str) -> (Vec<Value>, String) {
+    let mut args = vec!["lift", "-i", "-", "-c", camera.to_str().unwrap(), "--to", "jsonl"];
     args.extend(extra);
     let o = run_with_stdin(&args, input);
     assert!(o.status.success(), "{}", stderr(&o));
-    String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    let lines = String::from_utf8(o.stdout.clone())
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (lines, stderr(&o))
 }
 
 /// `g2opose lift -i input -c camera` and `extra`.
@@ -1338,7 +1342,8 @@ fn a_stream_follows_a_person_walking_up_to_the_camera() {
         })
         .collect();
     let waists = |extra: &[&str]| -> Vec<f64> {
-        let lines = stream_25fps(&camera_file, extra, &text);
+        let (lines, _) =
+            stream_lines(&camera_file, &[&["-q", "--fps", "25"], extra].concat(), &text);
         assert_eq!(lines.len(), n + 1);
         lines[1..].iter().map(|f| f["joints_m"][0][2].as_f64().unwrap()).collect()
     };
@@ -1438,18 +1443,8 @@ fn a_jittery_stream_is_smoothed_over_the_frames_before_each() {
     let clean = frames(&mut || 0.0);
     let off = dir.join("off.ron");
     std::fs::write(&off, "(keypoint_smoothing_s: 0.0)").unwrap();
-    let base =
-        ["lift", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl", "--fps", "25"];
-    let stream = |text: &str, extra: &[&str]| -> (Vec<Value>, String) {
-        let args: Vec<&str> = base.iter().copied().chain(extra.iter().copied()).collect();
-        let o = run_with_stdin(&args, text);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let lines = String::from_utf8(o.stdout.clone())
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
-        (lines, stderr(&o))
+    let stream = |text: &str, extra: &[&str]| {
+        stream_lines(&camera_file, &[&["--fps", "25"], extra].concat(), text)
     };
     let (smoothed, notes) = stream(&jittery, &[]);
     let (unsmoothed, quiet) = stream(&jittery, &["--params", off.to_str().unwrap()]);
@@ -1491,16 +1486,8 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
         })
         .collect();
     let base = ["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
-    let stream = |extra: &[&str]| -> Vec<Value> {
-        let args: Vec<&str> =
-            base.iter().copied().chain(["--fps", "25"]).chain(extra.iter().copied()).collect();
-        let o = run_with_stdin(&args, &text);
-        assert!(o.status.success(), "{}", stderr(&o));
-        String::from_utf8(o.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect()
+    let stream = |extra: &[&str]| {
+        stream_lines(&camera_file, &[&["-q", "--fps", "25"], extra].concat(), &text).0
     };
     let late = stream(&["--lag", "0.2"]);
     let prompt = stream(&[]);
@@ -1528,18 +1515,11 @@ fn a_stream_with_a_lag_comes_out_late_and_smoothed() {
     let no_refit = dir.join("no-refit.ron");
     std::fs::write(&no_refit, "(refit_anchor: None)").unwrap();
     let px_off = |extra: &[&str]| {
-        let args: Vec<&str> = base
-            .iter()
-            .copied()
-            .chain(["--fps", "25", "--lag", "0.2"])
-            .chain(extra.iter().copied())
-            .collect();
-        let o = run_with_stdin(&args, &clean);
-        assert!(o.status.success(), "{}", stderr(&o));
+        let args = [&["-q", "--fps", "25", "--lag", "0.2"], extra].concat();
+        let (lines, _) = stream_lines(&camera_file, &args, &clean);
         let cam = camera();
         let (mut sum, mut count) = (0.0, 0);
-        for l in String::from_utf8(o.stdout).unwrap().lines().skip(1) {
-            let f: Value = serde_json::from_str(l).unwrap();
+        for f in &lines[1..] {
             for (j, k) in
                 f["joints_m"].as_array().unwrap().iter().zip(f["keypoints_px"].as_array().unwrap())
             {
@@ -2337,15 +2317,7 @@ fn camera_height_sets_the_metric_scale_from_the_floor() {
     // A stream takes its floor from its warm-up: the header says so, and
     // every line is at that scale.
     let lines = jsonl_lines(&own);
-    let stream = |extra: &[&str]| {
-        let mut args =
-            vec!["lift", "-q", "-i", "-", "-c", camera_file.to_str().unwrap(), "--to", "jsonl"];
-        args.extend_from_slice(extra);
-        let o = run_with_stdin(&args, &lines);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let text = String::from_utf8(o.stdout).unwrap();
-        text.lines().map(|l| serde_json::from_str::<Value>(l).unwrap()).collect::<Vec<_>>()
-    };
+    let stream = |extra: &[&str]| stream_lines(&camera_file, &[&["-q"], extra].concat(), &lines).0;
     let streamed = stream(&["--camera-height", &h, "--camera-pitch", "12", "--camera-roll", "2"]);
     assert_eq!(streamed.len(), 301);
     assert_eq!(streamed[0]["scale"]["kind"], "camera_height");
@@ -2725,7 +2697,8 @@ fn an_ankle_under_the_floor_comes_back_above_it() {
     // As a stream: the floor under the frames so far, from the warm-up on.
     let file = json!({"format": "g2opose-keypoints-v1", "layout": "g2opose15", "frames": frames});
     let stream = |extra: &[&str]| {
-        let lines = stream_25fps(&camera, extra, &jsonl_lines(&file));
+        let args = [&["-q", "--fps", "25"], extra].concat();
+        let (lines, _) = stream_lines(&camera, &args, &jsonl_lines(&file));
         assert_eq!(lines.len(), 61);
         let nearer = lines[1..].iter().filter(|f| right_ankle_nearer(f)).count();
         nearer as f64 / 60.0
