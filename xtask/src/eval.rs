@@ -1168,7 +1168,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 24] = [
+    let beyond: [(&'static str, TakeFromBase); 25] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1197,6 +1197,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+shins", |p, b| p.shin_reach_quantile = b.shin_reach_quantile),
         ("+shorter", |p, b| p.solver_rejection_curvature = b.solver_rejection_curvature),
         ("+floor", |p, b| p.floor_ankles_pitch_deg = b.floor_ankles_pitch_deg),
+        ("+pelvis", |p, b| p.pelvis_reach_quantile = b.pelvis_reach_quantile),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1454,6 +1455,7 @@ mod tests {
                 "+shins",
                 "+shorter",
                 "+floor",
+                "+pelvis",
             ]
         );
         // The paper's steps end at the paper's mode.

@@ -556,7 +556,8 @@ pub(crate) fn lift_prepared(
                 bar.set_position(n);
             }
         };
-        // The thighs and shins long enough for this clip (Params::thigh_reach_quantile,
+        // The pelvis, thighs and shins long enough for this clip
+        // (Params::pelvis_reach_quantile, Params::thigh_reach_quantile,
         // Params::shin_reach_quantile), or for every view of the person.
         lengths = match options.reach_gains {
             Some(gains) => std::array::from_fn(|b| lengths[b] * gains[b]),

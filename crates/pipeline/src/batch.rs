@@ -1,9 +1,10 @@
 //! Whole clips: one lifter forward and, with [`Params::both_directions`], one
 //! backward, combined frame by frame; many independent clips in parallel;
-//! the thighs and shins lengthened to reach their keypoints' rays over a clip
+//! the pelvis, thighs and shins lengthened to reach their keypoints' rays over a clip
 //! ([`reach_legs`]).
 
 use camera::Camera;
+use nalgebra::Point3;
 use rayon::prelude::*;
 use skeleton::{Joint, NUM_BONES, Pose2, Pose3};
 
@@ -47,8 +48,9 @@ pub const AGREE_M: f64 = 0.01;
 /// the forward pass's. A frame that only one pass could solve keeps that pass's
 /// pose. `progress` is called once per frame lifted, by either pass, from
 /// either thread. It lifts with `lengths_m` as given: [`reach_legs`] first
-/// gives the lengths that [`Params::thigh_reach_quantile`] and
-/// [`Params::shin_reach_quantile`] ask for, as
+/// gives the lengths that [`Params::thigh_reach_quantile`],
+/// [`Params::shin_reach_quantile`] and [`Params::pelvis_reach_quantile`] ask
+/// for, as
 /// `g2opose lift`, `cargo xtask eval` and [`lift_sequences`] do.
 ///
 /// # Errors
@@ -110,8 +112,9 @@ fn pass(
         .collect()
 }
 
-/// The bone lengths `lengths_m` with both thighs and both shins raised for
-/// this clip ([`Params::thigh_reach_quantile`], [`Params::shin_reach_quantile`];
+/// The bone lengths `lengths_m` with both thighs, both shins and both pelvis
+/// bones raised for this clip ([`Params::thigh_reach_quantile`],
+/// [`Params::shin_reach_quantile`], [`Params::pelvis_reach_quantile`];
 /// unchanged where those are `None`).
 ///
 /// The clip's legs are lifted once forward, as [`lift_clip`] would lift them
@@ -125,7 +128,10 @@ fn pass(
 /// above 1. The shins likewise, from the knee's ray to the ankle's: the gap
 /// from the point of the knee's ray nearest the lifted knee (the pass placed
 /// the knee with the thighs before their reach, so it may lie off its ray)
-/// to the ankle's ray. Bones are never shortened: a gap only bounds a bone
+/// to the ankle's ray. The pelvis bones likewise, from the Waist's ray (at its
+/// point nearest the lifted Waist, which a short pelvis pulls off it) to each
+/// hip's ray, or from the lifted Waist when its keypoint is missing. Bones are
+/// never shortened: a gap only bounds a bone
 /// from below. A bone pair with fewer than [`MIN_REACH_FRAMES`] solved frames
 /// that show both of its joints' keypoints keeps its lengths. With
 /// [`Params::causal`] only the first [`crate::scene::WARMUP_FRAMES`] count,
@@ -141,8 +147,9 @@ pub fn reach_legs(
     frames: &[Pose2],
     fps: f64,
 ) -> Result<[f64; NUM_BONES], Error> {
-    let (thighs_q, shins_q) = (params.thigh_reach_quantile, params.shin_reach_quantile);
-    if thighs_q.is_none() && shins_q.is_none() {
+    let (thighs_q, shins_q, pelvis_q) =
+        (params.thigh_reach_quantile, params.shin_reach_quantile, params.pelvis_reach_quantile);
+    if thighs_q.is_none() && shins_q.is_none() && pelvis_q.is_none() {
         return Ok(*lengths_m);
     }
     let frames = if params.causal { crate::scene::warm_up_of(frames) } else { frames };
@@ -150,6 +157,7 @@ pub fn reach_legs(
         both_directions: false,
         thigh_reach_quantile: None,
         shin_reach_quantile: None,
+        pelvis_reach_quantile: None,
         ..params.clone()
     };
     let depths = clip_depths(camera, lengths_m, &once, frames, fps);
@@ -160,20 +168,30 @@ pub fn reach_legs(
         (Joint::RightHip, Joint::RightKnee, Joint::RightAnkle),
     ];
     let bone = |j: Joint| j.bone().map_or(0, |b| b.index());
-    // Per side: the thigh's and the shin's ratios of gap to length.
+    // Per side: the pelvis bone's, the thigh's and the shin's ratios of gap
+    // to length.
+    let mut pelvis: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let mut thighs: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let mut shins: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for (f, p2) in out.iter().zip(frames) {
         let Some(pose) = f.pose.as_ref().filter(|_| f.diagnostics.solved) else { continue };
         let ray = |j: Joint| p2.get(j).and_then(|k| camera.back_project(&k.pixel()).ok());
+        let waist = pose.get(Joint::Waist);
+        let waist = ray(Joint::Waist).map_or(waist, |w| nearest_on(&w, &waist));
         for (k, &(hip, knee, ankle)) in sides.iter().enumerate() {
+            if let Some(hip_ray) = ray(hip) {
+                let r = hip_ray.distance_to(&waist) / lengths_m[bone(hip)];
+                if r.is_finite() {
+                    pelvis[k].push(r);
+                }
+            }
             let Some(knee_ray) = ray(knee) else { continue };
             let r = knee_ray.distance_to(&pose.get(hip)) / lengths_m[bone(knee)];
             if r.is_finite() {
                 thighs[k].push(r);
             }
             let Some(ankle_ray) = ray(ankle) else { continue };
-            let on_ray = knee_ray.at(knee_ray.direction.dot(&pose.get(knee).coords).max(0.0));
+            let on_ray = nearest_on(&knee_ray, &pose.get(knee));
             let r = ankle_ray.distance_to(&on_ray) / lengths_m[bone(ankle)];
             if r.is_finite() {
                 shins[k].push(r);
@@ -181,8 +199,10 @@ pub fn reach_legs(
         }
     }
     let mut reached = *lengths_m;
-    let (knees, ankles) = (sides.map(|s| s.1), sides.map(|s| s.2));
-    for (q, ratios, children) in [(thighs_q, thighs, knees), (shins_q, shins, ankles)] {
+    let (hips, knees, ankles) = (sides.map(|s| s.0), sides.map(|s| s.1), sides.map(|s| s.2));
+    for (q, ratios, children) in
+        [(pelvis_q, pelvis, hips), (thighs_q, thighs, knees), (shins_q, shins, ankles)]
+    {
         let Some(q) = q else { continue };
         if ratios.iter().any(|r| r.len() < MIN_REACH_FRAMES) {
             continue;
@@ -195,6 +215,12 @@ pub fn reach_legs(
         }
     }
     Ok(reached)
+}
+
+/// The point of `ray` nearest `point` (the camera's centre if `point` lies
+/// behind it).
+fn nearest_on(ray: &camera::Ray, point: &Point3<f64>) -> Point3<f64> {
+    ray.at(ray.direction.dot(&point.coords).max(0.0))
 }
 
 /// The fewest solved frames showing a bone's joints from which [`reach_legs`]

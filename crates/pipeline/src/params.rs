@@ -74,6 +74,17 @@ pub struct Params {
     /// Human3.6M over 0.5-0.99 (docs/results.md, session 22). Not in the
     /// paper; `None` is off. Default: 0.9.
     pub shin_reach_quantile: Option<f64>,
+    /// In the same pass ([`crate::reach_legs`]): raise both pelvis bones
+    /// (Waist to hip) so that, in this quantile of the frames, the Waist's
+    /// ray (at its point nearest the lifted Waist) lies within the bone's
+    /// length of each hip's ray. The hips' width foreshortens whenever the
+    /// person turns, so one view's Step 1 returns it short: on the Stacked
+    /// Hourglass detections, one clip's pelvis at 0.74 of the truth's against
+    /// 0.78 from four views, and the per-clip error 5 mm above the pooled one
+    /// (docs/pipeline.md, "The pelvis"). Chosen leaving subjects out on
+    /// Human3.6M over 0.8-0.99 (docs/results.md, session 27). Not in the
+    /// paper; `None` is off. Default: 0.9.
+    pub pelvis_reach_quantile: Option<f64>,
     /// Raise limb proportions to anthropometric lower bounds (Winter's segment
     /// lengths with a margin; not in the paper): a clip that never shows a limb
     /// side-on foreshortens it in every frame (docs/pipeline.md). Default: on.
@@ -406,6 +417,7 @@ impl Default for Params {
             proportion_prior: None,
             thigh_reach_quantile: Some(0.99),
             shin_reach_quantile: Some(0.9),
+            pelvis_reach_quantile: Some(0.9),
             exact_bone_lengths: true,
             clip_smoothing_s: 0.2,
             clip_smoothing_outliers: Some(40.0),
@@ -519,6 +531,7 @@ impl Params {
         p.proportion_prior = None;
         p.thigh_reach_quantile = None;
         p.shin_reach_quantile = None;
+        p.pelvis_reach_quantile = None;
         p.exact_bone_lengths = false;
         p.clip_smoothing_s = 0.0;
         p.clip_smoothing_outliers = None;
@@ -588,6 +601,11 @@ impl Params {
             && !(q > 0.0 && q <= 1.0)
         {
             return bad("shin_reach_quantile", "must be above 0 and at most 1");
+        }
+        if let Some(q) = self.pelvis_reach_quantile
+            && !(q > 0.0 && q <= 1.0)
+        {
+            return bad("pelvis_reach_quantile", "must be above 0 and at most 1");
         }
         if let Some(prior) = &self.proportion_prior
             && !prior.iter().all(|p| p.is_finite() && *p > 0.0)

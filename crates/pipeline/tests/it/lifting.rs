@@ -486,6 +486,25 @@ proptest::proptest! {
         let params = Params { thigh_reach_quantile: None, ..Params::default() };
         reaches(shins(), &params, short, long, 1.02)?;
     }
+
+    /// A pelvis too short comes back most of the way to the truth (on this
+    /// walk 0.75 -> 0.90, 0.81 -> 0.94, 0.91 -> 0.98 of it: the hips face the
+    /// camera in few of the frames above the 0.9 quantile), never past it;
+    /// a long one stays.
+    #[test]
+    fn the_pelvis_reaches_its_hips(short in 0.75f64..0.95, long in 1.03f64..1.3) {
+        let params = Params {
+            thigh_reach_quantile: None,
+            shin_reach_quantile: None,
+            ..Params::default()
+        };
+        reaches(pelvis(), &params, short, long, 1.0)?;
+    }
+}
+
+/// The pelvis bones' indices (Waist to hip).
+fn pelvis() -> [usize; 2] {
+    [Joint::LeftHip, Joint::RightHip].map(|j| j.bone().unwrap().index())
 }
 
 /// The shin bones' indices.
@@ -503,11 +522,19 @@ fn the_legs_stay_without_the_rules_or_without_knees() {
     for s in shins() {
         lengths[s] *= 0.8;
     }
-    let off = Params { thigh_reach_quantile: None, shin_reach_quantile: None, ..Params::default() };
+    let off = Params {
+        thigh_reach_quantile: None,
+        shin_reach_quantile: None,
+        pelvis_reach_quantile: None,
+        ..Params::default()
+    };
     let got = pipeline::reach_legs(&camera(), &lengths, &off, &inputs, synthetic::FPS).unwrap();
     assert_eq!(got, lengths);
     let paper = Params::paper();
-    assert_eq!((paper.thigh_reach_quantile, paper.shin_reach_quantile), (None, None));
+    assert_eq!(
+        (paper.thigh_reach_quantile, paper.shin_reach_quantile, paper.pelvis_reach_quantile),
+        (None, None, None)
+    );
     // A stream measures the reach on its warm-up alone, as a clip of it.
     let (_, long) = frames(pipeline::scene::WARMUP_FRAMES + 60);
     let stream = Params::streaming();
@@ -523,7 +550,8 @@ fn the_legs_stay_without_the_rules_or_without_knees() {
         pipeline::reach_legs(&camera(), &lengths, &as_clip, warm_up, synthetic::FPS).unwrap()
     );
     // Knees in fewer than MIN_REACH_FRAMES frames: nothing to measure, for
-    // the thighs nor the shins, whose gaps start on the knee's ray.
+    // the thighs nor the shins, whose gaps start on the knee's ray (the
+    // pelvis at its true length reaches its hips).
     let mut kneeless = inputs.clone();
     for f in &mut kneeless[pipeline::MIN_REACH_FRAMES - 1..] {
         f.joints[Joint::LeftKnee.index()] = None;
@@ -547,6 +575,8 @@ fn the_legs_stay_without_the_rules_or_without_knees() {
         let bad = Params { thigh_reach_quantile: Some(q), ..Params::default() };
         assert!(bad.validate().is_err(), "quantile {q} accepted");
         let bad = Params { shin_reach_quantile: Some(q), ..Params::default() };
+        assert!(bad.validate().is_err(), "quantile {q} accepted");
+        let bad = Params { pelvis_reach_quantile: Some(q), ..Params::default() };
         assert!(bad.validate().is_err(), "quantile {q} accepted");
     }
 }
@@ -666,4 +696,33 @@ fn turned(pose: skeleton::Pose3, degrees: f64) -> skeleton::Pose3 {
         nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::y_axis(), degrees.to_radians());
     let waist = pose.get(Joint::Waist);
     skeleton::Pose3 { positions_m: pose.positions_m.map(|q| waist + turn * (q - waist)) }
+}
+
+#[test]
+fn the_pelvis_reaches_from_the_waists_ray_or_the_lifted_waist() {
+    let (_, inputs) = frames(300);
+    let mut lengths = synthetic::LENGTHS_M;
+    for p in pelvis() {
+        lengths[p] *= 0.8;
+    }
+    let only =
+        Params { thigh_reach_quantile: None, shin_reach_quantile: None, ..Params::default() };
+    let reach = |inputs: &[Pose2]| {
+        pipeline::reach_legs(&camera(), &lengths, &only, inputs, synthetic::FPS).unwrap()
+    };
+    let with_waist = reach(&inputs);
+    assert!(pelvis().iter().all(|&b| with_waist[b] > lengths[b] * 1.05), "{with_waist:?}");
+    // Without the Waist's keypoint, from the lifted Waist.
+    let mut waistless = inputs.clone();
+    for f in &mut waistless {
+        f.joints[Joint::Waist.index()] = None;
+    }
+    let got = reach(&waistless);
+    assert!(pelvis().iter().all(|&b| got[b] > lengths[b] * 1.05), "{got:?} {with_waist:?}");
+    // Without a hip there is nothing to measure.
+    let mut hipless = inputs.clone();
+    for f in &mut hipless {
+        f.joints[Joint::LeftHip.index()] = None;
+    }
+    assert_eq!(reach(&hipless), lengths);
 }
