@@ -91,13 +91,15 @@ fn lifter(c: &mut Criterion) {
                 black_box(lifter.lift(f).unwrap());
             }
         };
-        group.bench_function(*name, |b| b.iter(|| stream(&params)));
+        // A stream's lifter: `Params::streaming()` (its warm starts take
+        // `stream_velocity_warm_start`), as `g2opose lift --to jsonl` lifts.
+        let streaming = Params::streaming();
+        group.bench_function(*name, |b| b.iter(|| stream(&streaming)));
         // The stream as `g2opose lift --input - --to jsonl --lag 0.2` lifts
         // it: `Params::streaming()`, each frame's depth from the frames so far
         // (`scene::DepthFollower`), the fixed-lag smoothing after the lift and
         // the refit of each frame that leaves it, with the keypoint noise of
         // the first 50 frames, as a stream has it; the legs' reach aside).
-        let streaming = Params::streaming();
         let follow = || {
             let mut lifter = Lifter::new(*camera, lengths, streaming.clone()).unwrap();
             let mut depth =
@@ -121,10 +123,10 @@ fn lifter(c: &mut Criterion) {
         group.bench_function(format!("{name}_follow_lag"), |b| b.iter(follow));
         // The same without the warm damping (`solver_warm_damping: None`), for
         // the comparison in docs/benchmarks.md.
-        let cold = Params { solver_warm_damping: None, ..params.clone() };
+        let cold = Params { solver_warm_damping: None, ..streaming.clone() };
         group.bench_function(format!("{name}_cold_damping"), |b| b.iter(|| stream(&cold)));
         // With the bones' curvature (`solver_bone_curvature`), docs/benchmarks.md.
-        let curved = Params { solver_bone_curvature: true, ..params.clone() };
+        let curved = Params { solver_bone_curvature: true, ..streaming.clone() };
         group.bench_function(format!("{name}_curvature"), |b| b.iter(|| stream(&curved)));
         // The whole-clip mode as `g2opose lift` runs it: the thighs' reach (one
         // forward pass of the legs, `reach_legs`), then both directions

@@ -282,7 +282,11 @@ pub(crate) fn run(
                 fps,
             )
             .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
-            let l = Lifter::new(pinhole, lengths, o.params.clone())
+            // A stream's lifter (`Params::causal`: its warm starts take
+            // `stream_velocity_warm_start`), as `cargo xtask eval --mode
+            // streaming` lifts.
+            let streamed = Params { causal: true, ..o.params.clone() };
+            let l = Lifter::new(pinhole, lengths, streamed)
                 .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
             let depth = DepthFollower::new(&pinhole, &lengths, &o.params, fps);
             if (depth.is_some() || o.lag_s > 0.0 || keypoints.is_some()) && o.fps.is_none() {

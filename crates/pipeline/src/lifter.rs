@@ -713,7 +713,10 @@ impl Lifter {
         // Step 2 (or warm start).
         let warm = match (self.previous, self.before) {
             (Some(p), Some(b)) => {
-                let k = self.params.velocity_warm_start;
+                let k = match self.params.causal {
+                    true => self.params.stream_velocity_warm_start,
+                    false => self.params.velocity_warm_start,
+                };
                 Some(Pose3 {
                     positions_m: std::array::from_fn(|j| {
                         p.positions_m[j] + (p.positions_m[j] - b.positions_m[j]) * k

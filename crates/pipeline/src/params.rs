@@ -204,9 +204,10 @@ pub struct Params {
     /// [`crate::scene::WARMUP_FRAMES`] lifted as a clip), not from the window
     /// either side (`depth_window_s`), and the legs' reach from the warm-up
     /// alone ([`crate::reach_legs`]), and a jittery clip's keypoints smoothed
-    /// over the frames before each ([`crate::scene::prepare_keypoints`]).
-    /// `g2opose lift --to jsonl` does so
-    /// whatever this says; with it [`crate::lift_clip`] and
+    /// over the frames before each ([`crate::scene::prepare_keypoints`]),
+    /// and the [`crate::Lifter`]'s warm starts take
+    /// [`Params::stream_velocity_warm_start`]. `g2opose lift --to jsonl`
+    /// does so whatever this says; with it [`crate::lift_clip`] and
     /// [`crate::reach_legs`] do too, so that `cargo xtask eval --mode
     /// streaming` measures the stream. Default: off ([`Params::streaming`]:
     /// on).
@@ -260,6 +261,17 @@ pub struct Params {
     /// two depth solutions meet, then carries on onto the right one instead of
     /// taking either (docs/pipeline.md). Default: 1.
     pub velocity_warm_start: f64,
+    /// [`Params::velocity_warm_start`] for a stream ([`Params::causal`]:
+    /// `g2opose lift --to jsonl`, `cargo xtask eval --mode streaming`). A
+    /// whole clip's backward pass and smoothing mend what the full velocity
+    /// carries onto a wrong branch, and there it measures best; a stream has
+    /// neither, and a detector's jitter, carried on as velocity, throws its
+    /// warm starts off. Chosen leaving subjects out on Human3.6M streams over
+    /// 0 / 0.25 / 0.5 / 0.75 / 1: 0, the paper's plain warm start, in every
+    /// fold (the detections 155.0 -> 149.2 mm, `noise:5` 90.4 -> 86.3, ground
+    /// truth 75.8 -> 76.3, in 20 % fewer LM iterations; docs/results.md,
+    /// session 27). Default: 0.
+    pub stream_velocity_warm_start: f64,
     /// A frame with fewer detected joints is a gap. Default: 8.
     pub min_joints: usize,
     /// Initialize each joint on its camera ray at its bone length from its
@@ -443,6 +455,7 @@ impl Default for Params {
             solver_rejection_curvature: 0.3,
             solver_bone_curvature: false,
             velocity_warm_start: 1.0,
+            stream_velocity_warm_start: 0.0,
             min_joints: 8,
             ray_initialization: true,
             jump_reinit: Some(1.5),
@@ -543,6 +556,7 @@ impl Params {
         p.solver_warm_damping = None;
         p.solver_rejection_curvature = 0.0;
         p.solver_rel_tol = Self::PAPER_SOLVER_REL_TOL;
+        p.stream_velocity_warm_start = p.velocity_warm_start;
         p
     }
 
@@ -554,6 +568,7 @@ impl Params {
     /// written late (`g2opose lift --to jsonl --lag`, `cargo xtask eval
     /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
     /// without which a stream's lifted frames are neither smoothed nor refit.
+    /// Its warm starts take [`Params::stream_velocity_warm_start`].
     pub fn streaming() -> Self {
         Self { both_directions: false, causal: true, ..Self::default() }
     }
@@ -621,6 +636,11 @@ impl Params {
             && (0.0..=2.0).contains(&self.velocity_warm_start))
         {
             return bad("velocity_warm_start", "must be between 0 and 2");
+        }
+        if !(self.stream_velocity_warm_start.is_finite()
+            && (0.0..=2.0).contains(&self.stream_velocity_warm_start))
+        {
+            return bad("stream_velocity_warm_start", "must be between 0 and 2");
         }
         if !(self.clip_smoothing_s.is_finite() && (0.0..=10.0).contains(&self.clip_smoothing_s)) {
             return bad("clip_smoothing_s", "must be between 0 and 10 seconds");

@@ -535,12 +535,17 @@ fn the_legs_stay_without_the_rules_or_without_knees() {
         (paper.thigh_reach_quantile, paper.shin_reach_quantile, paper.pelvis_reach_quantile),
         (None, None, None)
     );
-    // A stream measures the reach on its warm-up alone, as a clip of it.
+    // A stream measures the reach on its warm-up alone, as a clip of it
+    // with the stream's warm start.
     let (_, long) = frames(pipeline::scene::WARMUP_FRAMES + 60);
     let stream = Params::streaming();
     assert!(stream.causal && stream.thigh_reach_quantile.is_some());
     let warm_up = &long[..pipeline::scene::WARMUP_FRAMES];
-    let as_clip = Params { causal: false, ..stream.clone() };
+    let as_clip = Params {
+        causal: false,
+        velocity_warm_start: stream.stream_velocity_warm_start,
+        ..stream.clone()
+    };
     assert_eq!(
         pipeline::reach_legs(&camera(), &lengths, &stream, &long, synthetic::FPS).unwrap(),
         pipeline::reach_legs(&camera(), &lengths, &as_clip, warm_up, synthetic::FPS).unwrap()
@@ -725,4 +730,30 @@ fn the_pelvis_reaches_from_the_waists_ray_or_the_lifted_waist() {
         f.joints[Joint::LeftHip.index()] = None;
     }
     assert_eq!(reach(&hipless), lengths);
+}
+
+/// A stream's lifter (`Params::causal`) warm-starts with
+/// `stream_velocity_warm_start`, a clip's with `velocity_warm_start`, and
+/// the paper's mode has one value for both.
+#[test]
+fn a_stream_takes_its_own_warm_start() {
+    let (_, inputs) = frames(60);
+    let lift = |p: Params| {
+        let mut lifter = Lifter::new(camera(), synthetic::LENGTHS_M, p).unwrap();
+        let poses: Vec<_> =
+            inputs.iter().map(|f| lifter.lift(f).unwrap().pose.unwrap().positions_m).collect();
+        poses
+    };
+    let clip = Params::default();
+    assert_ne!(clip.stream_velocity_warm_start, clip.velocity_warm_start);
+    let stream = Params { causal: true, ..clip.clone() };
+    let as_clip = Params { stream_velocity_warm_start: clip.velocity_warm_start, ..stream.clone() };
+    assert_eq!(lift(as_clip), lift(clip.clone()));
+    assert_ne!(lift(stream), lift(clip));
+    let paper = Params::paper();
+    assert_eq!(paper.stream_velocity_warm_start, paper.velocity_warm_start);
+    for v in [-0.1, 2.5, f64::NAN] {
+        let bad = Params { stream_velocity_warm_start: v, ..Params::default() };
+        assert!(bad.validate().is_err(), "velocity {v} accepted");
+    }
 }
