@@ -607,20 +607,16 @@ impl Params {
         {
             return bad("spine_quantile", "must be between 0 and 1");
         }
-        if let Some(q) = self.thigh_reach_quantile
-            && !(q > 0.0 && q <= 1.0)
-        {
-            return bad("thigh_reach_quantile", "must be above 0 and at most 1");
-        }
-        if let Some(q) = self.shin_reach_quantile
-            && !(q > 0.0 && q <= 1.0)
-        {
-            return bad("shin_reach_quantile", "must be above 0 and at most 1");
-        }
-        if let Some(q) = self.pelvis_reach_quantile
-            && !(q > 0.0 && q <= 1.0)
-        {
-            return bad("pelvis_reach_quantile", "must be above 0 and at most 1");
+        for (name, q) in [
+            ("thigh_reach_quantile", self.thigh_reach_quantile),
+            ("shin_reach_quantile", self.shin_reach_quantile),
+            ("pelvis_reach_quantile", self.pelvis_reach_quantile),
+        ] {
+            if let Some(q) = q
+                && !(q > 0.0 && q <= 1.0)
+            {
+                return bad(name, "must be above 0 and at most 1");
+            }
         }
         if let Some(prior) = &self.proportion_prior
             && !prior.iter().all(|p| p.is_finite() && *p > 0.0)
@@ -632,15 +628,13 @@ impl Params {
         {
             return bad("floor_ankles_pitch_deg", "must be between -90 and 90 degrees");
         }
-        if !(self.velocity_warm_start.is_finite()
-            && (0.0..=2.0).contains(&self.velocity_warm_start))
-        {
-            return bad("velocity_warm_start", "must be between 0 and 2");
-        }
-        if !(self.stream_velocity_warm_start.is_finite()
-            && (0.0..=2.0).contains(&self.stream_velocity_warm_start))
-        {
-            return bad("stream_velocity_warm_start", "must be between 0 and 2");
+        for (name, v) in [
+            ("velocity_warm_start", self.velocity_warm_start),
+            ("stream_velocity_warm_start", self.stream_velocity_warm_start),
+        ] {
+            if !(v.is_finite() && (0.0..=2.0).contains(&v)) {
+                return bad(name, "must be between 0 and 2");
+            }
         }
         if !(self.clip_smoothing_s.is_finite() && (0.0..=10.0).contains(&self.clip_smoothing_s)) {
             return bad("clip_smoothing_s", "must be between 0 and 10 seconds");
