@@ -78,6 +78,17 @@ pub struct Params {
     /// about 15 rejected steps per frame against 5 accepted
     /// (docs/benchmarks.md).
     pub rejection_lambda: Option<f64>,
+    /// LM: the first step's damping is at least this, where `tau` alone
+    /// would start lower. `None` (the default) starts at `tau * max(diag H)`.
+    ///
+    /// For a sequence of like problems, with [`Params::rejection_lambda`]:
+    /// a fraction of the damping at which the previous solve accepted its
+    /// first step ([`Report::accepted_lambda`]), so that a solve whose nearly
+    /// undamped step would be rejected does not try it. In the pose lifter's
+    /// streams that try was rejected in about a third of the frames' solves
+    /// (docs/benchmarks.md). A start too high costs accepted steps: each is
+    /// shorter than it could be.
+    pub initial_lambda: Option<f64>,
     /// LM: after a rejected step `delta`, `lambda` rises at least to this
     /// multiple of the model's curvature along it,
     /// `mu = delta^T H delta / delta^T delta` (from the solve itself:
@@ -127,6 +138,7 @@ impl Default for Params {
             gradient_tol: 1e-12,
             tau: 1e-10,
             rejection_lambda: None,
+            initial_lambda: None,
             rejection_curvature: 0.0,
             max_rejections: 10,
             trust_radius: None,
@@ -492,7 +504,8 @@ impl Workspace {
             return Ok(report);
         }
         let max_diag = self.diag.iter().fold(0.0f64, |m, &d| m.max(d.abs()));
-        let mut lambda = params.tau * max_diag.max(1e-12);
+        let start = params.initial_lambda.filter(|l| l.is_finite()).unwrap_or(0.0);
+        let mut lambda = (params.tau * max_diag.max(1e-12)).max(start);
         let mut nu = 2.0;
         let mut x_norm = 0.0f64;
         let mut iteration = 0;

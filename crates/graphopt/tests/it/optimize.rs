@@ -554,6 +554,27 @@ proptest! {
         prop_assert_eq!(a, b);
         prop_assert_eq!(near.iterations, near_warm.iterations);
     }
+
+    /// `initial_lambda` at the damping a like solve accepted skips the
+    /// rejected tries before it: the first step is that solve's first
+    /// accepted one, taken at once, and the optimum is the same. A start
+    /// below `tau`'s changes nothing.
+    #[test]
+    fn initial_lambda_skips_the_undamped_tries(start in 5.0..20.0f64, target in 0.2..0.5f64) {
+        let params = Params { max_rejections: 30, ..Params::default() };
+        let (x, cold) = solve_atan(start, target, &params);
+        prop_assert!(cold.rejected_steps >= 5, "{cold:?}");
+        let accepted = cold.accepted_lambda.unwrap();
+        let started = Params { initial_lambda: Some(accepted), ..params.clone() };
+        let (y, warm) = solve_atan(start, target, &started);
+        prop_assert!((x - target).abs() < 1e-3 && (y - target).abs() < 1e-3, "{x} {y}");
+        prop_assert_eq!(warm.accepted_lambda, Some(accepted));
+        prop_assert!(warm.rejected_steps + 5 <= cold.rejected_steps, "{warm:?} {cold:?}");
+        let low = Params { initial_lambda: Some(1e-300), ..params.clone() };
+        let (z, low_report) = solve_atan(start, target, &low);
+        prop_assert_eq!(z, x);
+        prop_assert_eq!(low_report.rejected_steps, cold.rejected_steps);
+    }
 }
 
 /// `e = |a - b| - length`, with its curvature (`Edge::second_order`) when
