@@ -1168,7 +1168,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 26] = [
+    let beyond: [(&'static str, TakeFromBase); 27] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1200,6 +1200,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+pelvis", |p, b| p.pelvis_reach_quantile = b.pelvis_reach_quantile),
         // A stream's warm start: the same as the step before for a whole clip.
         ("+stream start", |p, b| p.stream_velocity_warm_start = b.stream_velocity_warm_start),
+        ("+stream damping", |p, b| p.stream_start_damping = b.stream_start_damping),
     ];
     for (name, add) in beyond {
         let before = p.clone();
@@ -1459,6 +1460,7 @@ mod tests {
                 "+floor",
                 "+pelvis",
                 "+stream start",
+                "+stream damping",
             ]
         );
         // The paper's steps end at the paper's mode.

@@ -240,8 +240,18 @@ struct Stage {
     /// (`terms.spine_square`, upper body); [`Lifter::solve`] sets the axis.
     square: Option<EdgeId>,
     /// The damping of the first step this stage's last solve accepted
-    /// (`Params::solver_warm_damping`).
+    /// (`Params::solver_warm_damping`, `Params::stream_start_damping`).
     accepted_lambda: Option<f64>,
+}
+
+/// How a stage's solve takes its damping from the stage's last solve: the
+/// fractions of its accepted damping that a rejected step rises to
+/// (`Params::solver_warm_damping`) and that the first step starts at
+/// (`Params::stream_start_damping`, in a stream only).
+#[derive(Clone, Copy, Debug)]
+struct Damping {
+    rejection: Option<f64>,
+    start: Option<f64>,
 }
 
 pub(crate) const LEG_JOINTS: [Joint; 7] = [
@@ -812,7 +822,10 @@ impl Lifter {
             corrections.moved[1] = moved(&corrections.right_leg, &pose);
         }
         // Step 5: solve the legs.
-        let warm = self.params.solver_warm_damping;
+        let warm = Damping {
+            rejection: self.params.solver_warm_damping,
+            start: self.params.stream_start_damping.filter(|_| self.params.causal),
+        };
         let legs =
             Self::solve(&mut self.legs, &mut pose, frame, r, &self.solver, warm, self.depth_m)?;
         if self.legs_only {
@@ -878,7 +891,7 @@ impl Lifter {
         frame: &Pose2,
         r: f64,
         params: &graphopt::Params,
-        warm_damping: Option<f64>,
+        warm: Damping,
         depth: f64,
     ) -> Result<StageReport, Error> {
         for &j in stage.joints {
@@ -926,9 +939,13 @@ impl Lifter {
                 edge.axis = left;
             }
         }
-        let report = match (warm_damping, stage.accepted_lambda) {
-            (Some(f), Some(l)) => {
-                let warm = graphopt::Params { rejection_lambda: Some(f * l), ..params.clone() };
+        let report = match stage.accepted_lambda {
+            Some(l) if warm.rejection.is_some() || warm.start.is_some() => {
+                let warm = graphopt::Params {
+                    rejection_lambda: warm.rejection.map(|f| f * l),
+                    initial_lambda: warm.start.map(|f| f * l),
+                    ..params.clone()
+                };
                 stage.workspace.optimize(&mut stage.graph, &warm)?
             }
             _ => stage.workspace.optimize(&mut stage.graph, params)?,
@@ -1116,6 +1133,28 @@ mod tests {
         let (r_warm, e_warm) = walk_lifted(Params { solver_warm_damping: Some(0.25), ..nielsen });
         assert!(r_warm * 5 < r_cold * 4, "rejected steps: {r_cold} cold, {r_warm} warm");
         assert!(e_warm < 1.05 * e_cold, "error: {e_cold} m cold, {e_warm} m warm");
+    }
+
+    /// `stream_start_damping` spares a stream's rejected LM steps on the
+    /// synthetic walk (318 without, 199 with), which it lifts about as well
+    /// (mean root-relative joint error 46.4 and 45.9 mm); a whole clip's lifter
+    /// (`causal` off) does not use it.
+    #[test]
+    fn a_stream_starts_damped() {
+        let stream = Params::streaming();
+        assert!(stream.stream_start_damping.is_some());
+        let (r_off, e_off) = walk_lifted(Params { stream_start_damping: None, ..stream.clone() });
+        let (r_on, e_on) = walk_lifted(stream.clone());
+        assert!(r_on * 5 < r_off * 4, "rejected steps: {r_off} off, {r_on} on");
+        assert!(e_on < 1.05 * e_off, "error: {e_off} m off, {e_on} m on");
+        let clip = Params { causal: false, ..stream };
+        let off = Params { stream_start_damping: None, ..clip.clone() };
+        assert_eq!(walk_lifted(clip), walk_lifted(off));
+        assert_eq!(Params::paper().stream_start_damping, None);
+        for f in [0.0, -1.0, f64::NAN] {
+            let bad = Params { stream_start_damping: Some(f), ..Params::default() };
+            assert!(bad.validate().is_err(), "{f} accepted");
+        }
     }
 
     /// `solver_rejection_curvature` spares rejected LM steps on the synthetic

@@ -206,7 +206,8 @@ pub struct Params {
     /// alone ([`crate::reach_legs`]), and a jittery clip's keypoints smoothed
     /// over the frames before each ([`crate::scene::prepare_keypoints`]),
     /// and the [`crate::Lifter`]'s warm starts take
-    /// [`Params::stream_velocity_warm_start`]. `g2opose lift --to jsonl`
+    /// [`Params::stream_velocity_warm_start`] and their solves
+    /// [`Params::stream_start_damping`]. `g2opose lift --to jsonl`
     /// does so whatever this says; with it [`crate::lift_clip`] and
     /// [`crate::reach_legs`] do too, so that `cargo xtask eval --mode
     /// streaming` measures the stream. Default: off ([`Params::streaming`]:
@@ -235,6 +236,20 @@ pub struct Params {
     /// subject by more than a millimetre on Human3.6M (docs/results.md). Off in
     /// [`Params::paper`].
     pub solver_warm_damping: Option<f64>,
+    /// In a stream ([`Params::causal`]), a stage's LM starts at this fraction
+    /// of the damping at which the stage's previous solve accepted its first
+    /// step (graphopt's `Params::initial_lambda`), not nearly undamped: a
+    /// stream's warm start is a frame behind, and the undamped step from it
+    /// was rejected in about a third of the detections' solves, each a
+    /// factorization and a cost pass. `None` starts at graphopt's `tau`, as a
+    /// whole clip does. Chosen leaving subjects out on Human3.6M streams over
+    /// `None` / 0.25 / 0.5: 0.5 in every fold, the detections' stream 7.9 %
+    /// fewer instructions, and accuracy within half a millimetre (ground
+    /// truth 76.29 -> 75.93 mm, the detections 149.23 -> 148.46, `noise:5`
+    /// 86.34 -> 86.07). A whole clip, left subjects out, was no better with
+    /// it (docs/results.md, session 28). Default: `Some(0.5)`; off in
+    /// [`Params::paper`].
+    pub stream_start_damping: Option<f64>,
     /// After a rejected LM step, the damping rises at least to this multiple
     /// of the curvature of the stage's model along that step (graphopt's
     /// `Params::rejection_curvature`), so that the next try is shorter at
@@ -452,6 +467,7 @@ impl Default for Params {
             max_iterations: 10,
             solver_rel_tol: 3e-2,
             solver_warm_damping: Some(0.25),
+            stream_start_damping: Some(0.5),
             solver_rejection_curvature: 0.3,
             solver_bone_curvature: false,
             velocity_warm_start: 1.0,
@@ -554,6 +570,7 @@ impl Params {
         p.floor_ankles_pitch_deg = None;
         p.depth_window_s = 0.0;
         p.solver_warm_damping = None;
+        p.stream_start_damping = None;
         p.solver_rejection_curvature = 0.0;
         p.solver_rel_tol = Self::PAPER_SOLVER_REL_TOL;
         p.stream_velocity_warm_start = p.velocity_warm_start;
@@ -568,7 +585,8 @@ impl Params {
     /// written late (`g2opose lift --to jsonl --lag`, `cargo xtask eval
     /// --lag`; [`crate::scene::FixedLag`], [`crate::refit::Refitter`]),
     /// without which a stream's lifted frames are neither smoothed nor refit.
-    /// Its warm starts take [`Params::stream_velocity_warm_start`].
+    /// Its warm starts take [`Params::stream_velocity_warm_start`] and
+    /// [`Params::stream_start_damping`].
     pub fn streaming() -> Self {
         Self { both_directions: false, causal: true, ..Self::default() }
     }
@@ -674,8 +692,13 @@ impl Params {
         if !(self.solver_rel_tol.is_finite() && self.solver_rel_tol >= 0.0) {
             return bad("solver_rel_tol", "must be a non-negative number");
         }
-        if self.solver_warm_damping.is_some_and(|f| !(f.is_finite() && f > 0.0)) {
-            return bad("solver_warm_damping", "must be a positive number");
+        for (name, f) in [
+            ("solver_warm_damping", self.solver_warm_damping),
+            ("stream_start_damping", self.stream_start_damping),
+        ] {
+            if f.is_some_and(|f| !(f.is_finite() && f > 0.0)) {
+                return bad(name, "must be a positive number");
+            }
         }
         if !(self.solver_rejection_curvature.is_finite() && self.solver_rejection_curvature >= 0.0)
         {

@@ -536,9 +536,9 @@ fn the_legs_stay_without_the_rules_or_without_knees() {
         (None, None, None)
     );
     // A stream measures the reach on its warm-up alone, as a clip of it
-    // with the stream's warm start.
+    // with the stream's warm start (and the clip's undamped LM start).
     let (_, long) = frames(pipeline::scene::WARMUP_FRAMES + 60);
-    let stream = Params::streaming();
+    let stream = Params { stream_start_damping: None, ..Params::streaming() };
     assert!(stream.causal && stream.thigh_reach_quantile.is_some());
     let warm_up = &long[..pipeline::scene::WARMUP_FRAMES];
     let as_clip = Params {
@@ -746,7 +746,8 @@ fn a_stream_takes_its_own_warm_start() {
     };
     let clip = Params::default();
     assert_ne!(clip.stream_velocity_warm_start, clip.velocity_warm_start);
-    let stream = Params { causal: true, ..clip.clone() };
+    // The stream's damped LM start aside (`a_stream_starts_damped`).
+    let stream = Params { causal: true, stream_start_damping: None, ..clip.clone() };
     let as_clip = Params { stream_velocity_warm_start: clip.velocity_warm_start, ..stream.clone() };
     assert_eq!(lift(as_clip), lift(clip.clone()));
     assert_ne!(lift(stream), lift(clip));
