@@ -85,9 +85,9 @@ pub struct Params {
     /// a fraction of the damping at which the previous solve accepted its
     /// first step ([`Report::accepted_lambda`]), so that a solve whose nearly
     /// undamped step would be rejected does not try it. In the pose lifter's
-    /// streams that try was rejected in about a third of the frames' solves
-    /// (docs/benchmarks.md). A start too high costs accepted steps: each is
-    /// shorter than it could be.
+    /// streams, a start at half that damping cut the rejected steps per frame
+    /// from 3.7 to 2.3 (docs/benchmarks.md). A start too high costs accepted
+    /// steps: each is shorter than it could be.
     pub initial_lambda: Option<f64>,
     /// LM: after a rejected step `delta`, `lambda` rises at least to this
     /// multiple of the model's curvature along it,

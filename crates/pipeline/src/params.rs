@@ -239,12 +239,14 @@ pub struct Params {
     /// In a stream ([`Params::causal`]), a stage's LM starts at this fraction
     /// of the damping at which the stage's previous solve accepted its first
     /// step (graphopt's `Params::initial_lambda`), not nearly undamped: a
-    /// stream's warm start is a frame behind, and the undamped step from it
-    /// was rejected in about a third of the detections' solves, each a
-    /// factorization and a cost pass. `None` starts at graphopt's `tau`, as a
+    /// stream's warm start is a frame behind, and the undamped steps from it
+    /// were rejected often: 1.66 + 2.02 rejected steps per frame on the
+    /// detections (legs + upper body) against 3.13 + 3.64 accepted, each a
+    /// factorization and a cost pass; 1.00 + 1.25 with this start. `None` starts at graphopt's `tau`, as a
     /// whole clip does. Chosen leaving subjects out on Human3.6M streams over
-    /// `None` / 0.25 / 0.5: 0.5 in every fold, the detections' stream 7.9 %
-    /// fewer instructions, and accuracy within half a millimetre (ground
+    /// `None` / 0.25 / 0.5 / 0.75: 0.5 in eight folds of ten, 0.75 in two;
+    /// the detections' stream takes 7.8 % fewer instructions (8 % less time),
+    /// and the accuracy moves within a millimetre (ground
     /// truth 76.29 -> 75.93 mm, the detections 149.23 -> 148.46, `noise:5`
     /// 86.34 -> 86.07). A whole clip, left subjects out, was no better with
     /// it (docs/results.md, session 28). Default: `Some(0.5)`; off in
