@@ -92,7 +92,8 @@ fn lifter(c: &mut Criterion) {
             }
         };
         // A stream's lifter: `Params::streaming()` (its warm starts take
-        // `stream_velocity_warm_start`), as `g2opose lift --to jsonl` lifts.
+        // `stream_velocity_warm_start`, its solves `stream_start_damping`),
+        // as `g2opose lift --to jsonl` lifts.
         let streaming = Params::streaming();
         group.bench_function(*name, |b| b.iter(|| stream(&streaming)));
         // The stream as `g2opose lift --input - --to jsonl --lag 0.2` lifts

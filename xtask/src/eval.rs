@@ -1198,7 +1198,8 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+shorter", |p, b| p.solver_rejection_curvature = b.solver_rejection_curvature),
         ("+floor", |p, b| p.floor_ankles_pitch_deg = b.floor_ankles_pitch_deg),
         ("+pelvis", |p, b| p.pelvis_reach_quantile = b.pelvis_reach_quantile),
-        // A stream's warm start: the same as the step before for a whole clip.
+        // A stream's warm start and first damping: each the same as the step
+        // before for a whole clip.
         ("+stream start", |p, b| p.stream_velocity_warm_start = b.stream_velocity_warm_start),
         ("+stream damping", |p, b| p.stream_start_damping = b.stream_start_damping),
     ];

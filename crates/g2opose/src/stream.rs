@@ -283,8 +283,9 @@ pub(crate) fn run(
             )
             .map_err(|e| Error::input(path, format!("lifting: {e}")))?;
             // A stream's lifter (`Params::causal`: its warm starts take
-            // `stream_velocity_warm_start`), as `cargo xtask eval --mode
-            // streaming` lifts.
+            // `stream_velocity_warm_start`, its solves
+            // `stream_start_damping`), as `cargo xtask eval --mode streaming`
+            // lifts.
             let streamed = Params { causal: true, ..o.params.clone() };
             let l = Lifter::new(pinhole, lengths, streamed)
                 .map_err(|e| Error::input(path, format!("lifting: {e}")))?;

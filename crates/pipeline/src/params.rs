@@ -242,8 +242,9 @@ pub struct Params {
     /// stream's warm start is a frame behind, and the undamped steps from it
     /// were rejected often: 1.66 + 2.02 rejected steps per frame on the
     /// detections (legs + upper body) against 3.13 + 3.64 accepted, each a
-    /// factorization and a cost pass; 1.00 + 1.25 with this start. `None` starts at graphopt's `tau`, as a
-    /// whole clip does. Chosen leaving subjects out on Human3.6M streams over
+    /// factorization and a cost pass; 1.00 + 1.25 with this start. `None`
+    /// starts at graphopt's `tau`, as a whole clip does. Chosen leaving
+    /// subjects out on Human3.6M streams over
     /// `None` / 0.25 / 0.5 / 0.75: 0.5 in eight folds of ten, 0.75 in two;
     /// the detections' stream takes 7.8 % fewer instructions (8 % less time),
     /// and the accuracy moves within a millimetre (ground
