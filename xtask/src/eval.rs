@@ -1168,7 +1168,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 27] = [
+    let beyond: [(&'static str, TakeFromBase); 28] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
@@ -1198,6 +1198,7 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
         ("+shorter", |p, b| p.solver_rejection_curvature = b.solver_rejection_curvature),
         ("+floor", |p, b| p.floor_ankles_pitch_deg = b.floor_ankles_pitch_deg),
         ("+pelvis", |p, b| p.pelvis_reach_quantile = b.pelvis_reach_quantile),
+        ("+blend", |p, b| p.blend_cost_ratio = b.blend_cost_ratio),
         // A stream's warm start and first damping: each the same as the step
         // before for a whole clip.
         ("+stream start", |p, b| p.stream_velocity_warm_start = b.stream_velocity_warm_start),
@@ -1460,6 +1461,7 @@ mod tests {
                 "+shorter",
                 "+floor",
                 "+pelvis",
+                "+blend",
                 "+stream start",
                 "+stream damping",
             ]

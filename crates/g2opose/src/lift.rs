@@ -183,6 +183,11 @@ pub(crate) struct FrameDiagnostics {
     /// whole clip (`both_directions`); absent in files written before it.
     #[serde(default)]
     pub(crate) backward: [bool; 2],
+    /// Whether the pose is the mean of the clip's two passes, whose solves fit
+    /// the frame about equally well (`blend_cost_ratio`); absent in files
+    /// written before it.
+    #[serde(default)]
+    pub(crate) blended: bool,
 }
 
 impl LiftedFrame {
@@ -249,6 +254,7 @@ impl FrameDiagnostics {
             cost: [d.legs.cost, d.upper.cost],
             iterations: [d.legs.iterations, d.upper.iterations],
             backward: d.backward,
+            blended: d.blended,
         }
     }
 }

@@ -40,7 +40,11 @@ pub const AGREE_M: f64 = 0.01;
 /// pass whose upper-body solve did ([`crate::StageReport::cost`]), where the
 /// passes differ on that part (by more than [`AGREE_M`]), provided the
 /// two passes' Waist and hips lie within [`HIP_TOLERANCE_M`]; otherwise the whole
-/// pose comes from the legs' pass. The two passes are independent and run in
+/// pose comes from the legs' pass. Where the passes differ and, on every part
+/// where they do, the two costs lie within [`Params::blend_cost_ratio`] of the
+/// lower, the frame is the mean of the two poses instead, its bones set back
+/// to `lengths_m` with [`Params::exact_bone_lengths`] (`diagnostics.blended`).
+/// The two passes are independent and run in
 /// parallel (`rayon::join`: on one thread inside a one-thread pool), so the
 /// result does not depend on the threads. `diagnostics.backward` says which parts came
 /// from the backward pass; the other diagnostics are those of the legs' pass,
@@ -261,14 +265,16 @@ pub fn lift_clip_at(
     });
     let mut out = out?;
     for (f, b) in out.iter_mut().zip(backward?.into_iter().rev()) {
-        *f = combine(f, &b, params.exact_bone_lengths.then_some(lengths_m));
+        *f =
+            combine(f, &b, params.exact_bone_lengths.then_some(lengths_m), params.blend_cost_ratio);
     }
     Ok(out)
 }
 
 /// One frame of the forward pass `f` and of the backward pass `b`, combined as
-/// [`lift_clip`] says; `lengths` re-exacts the bones of a combined pose.
-fn combine(f: &Frame, b: &Frame, lengths: Option<&[f64; NUM_BONES]>) -> Frame {
+/// [`lift_clip`] says; `lengths` re-exacts the bones of a combined pose;
+/// `blend` is [`Params::blend_cost_ratio`].
+fn combine(f: &Frame, b: &Frame, lengths: Option<&[f64; NUM_BONES]>, blend: Option<f64>) -> Frame {
     let (pf, pb) = match (f.pose, b.pose) {
         (Some(pf), Some(pb)) => (pf, pb),
         (None, Some(_)) => return from_backward(f, b, [true, true]),
@@ -276,9 +282,18 @@ fn combine(f: &Frame, b: &Frame, lengths: Option<&[f64; NUM_BONES]>) -> Frame {
     };
     let differ =
         |joints: &[Joint]| joints.iter().any(|&j| (pf.get(j) - pb.get(j)).norm() > AGREE_M);
-    let legs_b = differ(&LEG_JOINTS) && b.diagnostics.legs.cost < f.diagnostics.legs.cost;
-    let upper_b =
-        differ(&UPPER_JOINTS[UPPER_FIXED..]) && b.diagnostics.upper.cost < f.diagnostics.upper.cost;
+    let (legs_differ, upper_differ) = (differ(&LEG_JOINTS), differ(&UPPER_JOINTS[UPPER_FIXED..]));
+    let (df, db) = (&f.diagnostics, &b.diagnostics);
+    if let Some(ratio) = blend {
+        let close = |x: f64, y: f64| (x - y).abs() <= ratio * x.min(y);
+        let legs_close = !legs_differ || close(df.legs.cost, db.legs.cost);
+        let upper_close = !upper_differ || close(df.upper.cost, db.upper.cost);
+        if (legs_differ || upper_differ) && legs_close && upper_close {
+            return blended(f, &pf, &pb, lengths);
+        }
+    }
+    let legs_b = legs_differ && db.legs.cost < df.legs.cost;
+    let upper_b = upper_differ && db.upper.cost < df.upper.cost;
     let (legs, upper) = if legs_b { (&pb, &pf) } else { (&pf, &pb) };
     if legs_b == upper_b || hips_apart(legs, upper) > HIP_TOLERANCE_M {
         return if legs_b { from_backward(f, b, [true, true]) } else { *f };
@@ -293,6 +308,22 @@ fn combine(f: &Frame, b: &Frame, lengths: Option<&[f64; NUM_BONES]>) -> Frame {
     let mut out = if legs_b { from_backward(f, b, [true, false]) } else { *f };
     out.diagnostics.backward = [legs_b, upper_b];
     out.pose = Some(pose);
+    out
+}
+
+/// The forward frame `f` with the mean of its pose `pf` and the backward
+/// pass's `pb`, its bones set back to `lengths`.
+fn blended(f: &Frame, pf: &Pose3, pb: &Pose3, lengths: Option<&[f64; NUM_BONES]>) -> Frame {
+    let mut pose = *pf;
+    for (p, q) in pose.positions_m.iter_mut().zip(&pb.positions_m) {
+        *p = nalgebra::center(p, q);
+    }
+    if let Some(lengths) = lengths {
+        crate::scene::exact_lengths(&mut pose, lengths);
+    }
+    let mut out = *f;
+    out.pose = Some(pose);
+    out.diagnostics.blended = true;
     out
 }
 
@@ -340,4 +371,92 @@ pub fn lift_sequences(
             Ok((lift_clip(camera, &lengths, params, frames, fps, &|| {})?, lengths))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lifter::Diagnostics;
+    use proptest::prelude::*;
+
+    /// A frame of `pose` whose leg and upper-body solves ended at `costs`.
+    fn frame(pose: Pose3, costs: [f64; 2]) -> Frame {
+        let mut diagnostics = Diagnostics::default();
+        diagnostics.legs.cost = costs[0];
+        diagnostics.upper.cost = costs[1];
+        Frame { pose: Some(pose), diagnostics }
+    }
+
+    /// The synthetic pose with its left arm moved by `by` metres.
+    fn arm_moved(by: f64) -> Pose3 {
+        let mut p = crate::synthetic::frame(3, 5.0);
+        for j in [Joint::LeftElbow, Joint::LeftWrist] {
+            p.positions_m[j.index()].z += by;
+        }
+        p
+    }
+
+    proptest! {
+        /// Where the passes differ on the upper body only, the frame is their
+        /// mean exactly when the two upper-body costs lie within the ratio of
+        /// the lower (the legs' costs do not count where the legs agree), and
+        /// otherwise the pose of the pass with the lower upper-body cost.
+        #[test]
+        fn passes_that_fit_alike_are_averaged(
+            cf in 0.01f64..10.0,
+            rel in 0.0f64..1.0,
+            backward_lower in any::<bool>(),
+            legs in (0.01f64..10.0, 0.01f64..10.0),
+            ratio in 0.0f64..0.6,
+            by in 0.02f64..0.3,
+        ) {
+            let cb = if backward_lower { cf / (1.0 + rel) } else { cf * (1.0 + rel) };
+            let (pf, pb) = (crate::synthetic::frame(3, 5.0), arm_moved(by));
+            let (f, b) = (frame(pf, [legs.0, cf]), frame(pb, [legs.1, cb]));
+            let out = combine(&f, &b, None, Some(ratio));
+            let pose = out.pose.unwrap();
+            let close = (cf - cb).abs() <= ratio * cf.min(cb);
+            prop_assert_eq!(out.diagnostics.blended, close);
+            for j in Joint::ALL {
+                let expected = if close {
+                    nalgebra::center(&pf.get(j), &pb.get(j))
+                } else if backward_lower {
+                    pb.get(j)
+                } else {
+                    pf.get(j)
+                };
+                prop_assert!((pose.get(j) - expected).norm() < 1e-12, "{:?}", j);
+            }
+            // Without the ratio no frame is a mean.
+            let plain = combine(&f, &b, None, None);
+            prop_assert!(!plain.diagnostics.blended);
+            let chosen = if backward_lower { pb } else { pf };
+            prop_assert_eq!(plain.pose.unwrap(), chosen);
+        }
+    }
+
+    /// A mean of two poses has bones a little short where the two disagree;
+    /// with lengths given they are set back, and passes that agree are never
+    /// averaged.
+    #[test]
+    fn a_mean_keeps_its_bones_and_agreeing_passes_stay_as_they_are() {
+        let pf = crate::synthetic::frame(3, 5.0);
+        let lengths = pf.bone_lengths_m();
+        let pb = arm_moved(0.2);
+        let out =
+            combine(&frame(pf, [1.0, 1.0]), &frame(pb, [1.0, 1.1]), Some(&lengths), Some(0.25));
+        assert!(out.diagnostics.blended);
+        let got = out.pose.unwrap().bone_lengths_m();
+        for (g, l) in got.iter().zip(&lengths) {
+            assert!((g - l).abs() < 1e-9, "{g} against {l}");
+        }
+        let mean = nalgebra::center(&pf.get(Joint::LeftElbow), &pb.get(Joint::LeftElbow));
+        assert!((out.pose.unwrap().get(Joint::LeftElbow) - mean).norm() > 1e-4);
+        // Within AGREE_M the forward pass is kept as it is, whatever the costs.
+        let near = arm_moved(0.5 * AGREE_M);
+        let out =
+            combine(&frame(pf, [1.0, 1.0]), &frame(near, [1.0, 1.0]), Some(&lengths), Some(0.25));
+        assert!(!out.diagnostics.blended);
+        assert_eq!(out.pose.unwrap(), pf);
+    }
 }

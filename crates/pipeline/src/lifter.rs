@@ -125,6 +125,9 @@ pub struct Diagnostics {
     /// Which parts of the pose, legs and upper body, [`crate::lift_clip`] took
     /// from its backward pass, whose solve of that part ended at a lower cost.
     pub backward: [bool; 2],
+    /// [`crate::lift_clip`] took the mean of its two passes' poses, whose
+    /// solves fit the frame about equally well ([`Params::blend_cost_ratio`]).
+    pub blended: bool,
 }
 
 /// One lifted frame.

@@ -162,6 +162,20 @@ pub struct Params {
     /// 97.9 → 93.0 mm; docs/pipeline.md), for twice the lifting time. Off with
     /// `interval` above 1. Default: on.
     pub both_directions: bool,
+    /// Where a whole clip's two passes ([`Params::both_directions`]) differ on
+    /// a part of a frame (legs, upper body) and, on every part where they
+    /// differ, the higher of their solves' final costs is within this fraction
+    /// of the lower, the frame is the mean of the two poses, its bones set back
+    /// to their lengths, instead of the lower-cost pass's (not in the paper).
+    /// Two solves that fit the frame about equally well are two guesses of a
+    /// branch the frame cannot tell, and their mean lies nearer the truth than
+    /// the one a small cost difference picks, as the robust clip smoothing
+    /// found for a limb's two branches ([`Params::clip_smoothing_outliers`]).
+    /// `None` keeps the lower-cost pass in every frame. Chosen leaving subjects
+    /// out on Human3.6M over 0.05, 0.1 and 0.25 (docs/pipeline.md): ground
+    /// truth 65.14 -> 64.71 mm, `noise:5` 72.40 -> 72.09, the detections
+    /// 127.57 -> 127.73. Default: 0.25.
+    pub blend_cost_ratio: Option<f64>,
     /// After the lift, each ankle that lies deeper than its knee and under the
     /// floor moves to its depth flip about the knee (not in the paper;
     /// docs/pipeline.md, "Ankles above the floor"): in a whole clip under the
@@ -457,6 +471,7 @@ impl Default for Params {
             refit_noise_px: 0.19,
             refit_cauchy_spine: 0.005,
             both_directions: true,
+            blend_cost_ratio: Some(0.25),
             floor_ankles_pitch_deg: Some(20.0),
             depth_window_s: 1.0,
             depth_quantile: 1.0,
@@ -570,6 +585,7 @@ impl Params {
         p.keypoint_smoothing_s = 0.0;
         p.refit_anchor = None;
         p.both_directions = false;
+        p.blend_cost_ratio = None;
         p.floor_ankles_pitch_deg = None;
         p.depth_window_s = 0.0;
         p.solver_warm_damping = None;
@@ -659,6 +675,9 @@ impl Params {
         }
         if !(self.clip_smoothing_s.is_finite() && (0.0..=10.0).contains(&self.clip_smoothing_s)) {
             return bad("clip_smoothing_s", "must be between 0 and 10 seconds");
+        }
+        if self.blend_cost_ratio.is_some_and(|r| !(r.is_finite() && r >= 0.0)) {
+            return bad("blend_cost_ratio", "must be a number at least 0");
         }
         if self.clip_smoothing_outliers.is_some_and(|k| !(k.is_finite() && k > 0.0)) {
             return bad("clip_smoothing_outliers", "must be a positive number");

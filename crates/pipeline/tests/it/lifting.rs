@@ -118,13 +118,37 @@ fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
         [Waist, LeftHip, LeftKnee, LeftAnkle, RightHip, RightKnee, RightAnkle],
         [Neck, Head, LeftShoulder, LeftElbow, LeftWrist, RightShoulder, RightElbow, RightWrist],
     );
-    let (mut from_backward, mut mixed) = (0, 0);
+    let (mut from_backward, mut mixed, mut blended) = (0, 0, 0);
+    let ratio = params.blend_cost_ratio.unwrap();
     for ((c, f), b) in clip.iter().zip(&forward).zip(&backward) {
         let [legs_b, upper_b] = c.diagnostics.backward;
         let (pf, pb) = (f.pose.unwrap(), b.pose.unwrap());
         let differ = |joints: &[skeleton::Joint]| {
             joints.iter().any(|&j| (pf.get(j) - pb.get(j)).norm() > pipeline::AGREE_M)
         };
+        let close = |x: f64, y: f64| (x - y).abs() <= ratio * x.min(y);
+        let alike = (differ(&legs) || differ(&upper))
+            && (!differ(&legs) || close(f.diagnostics.legs.cost, b.diagnostics.legs.cost))
+            && (!differ(&upper) || close(f.diagnostics.upper.cost, b.diagnostics.upper.cost));
+        // Passes that fit the frame alike give their mean, bones set back.
+        assert_eq!(c.diagnostics.blended, alike);
+        if alike {
+            blended += 1;
+            let pose = c.pose.unwrap();
+            assert_eq!(c.diagnostics.backward, [false, false]);
+            for (got, want) in pose.bone_lengths_m().iter().zip(&synthetic::LENGTHS_M) {
+                assert!((got - want).abs() < 1e-6 * want, "bone {got} against {want}");
+            }
+            // Setting the bones back moves the mean by less than the passes lie apart.
+            for j in skeleton::Joint::ALL {
+                let mean = nalgebra::center(&pf.get(j), &pb.get(j));
+                let apart = (0..skeleton::NUM_JOINTS)
+                    .map(|k| (pf.positions_m[k] - pb.positions_m[k]).norm())
+                    .fold(0.0, f64::max);
+                assert!((pose.get(j) - mean).norm() <= apart + 1e-9, "{j:?}");
+            }
+            continue;
+        }
         // Where the passes agree on a part, it is the forward pass's.
         assert_eq!(legs_b, differ(&legs) && b.diagnostics.legs.cost < f.diagnostics.legs.cost);
         // Where the input breaks is the forward pass's to say.
@@ -154,6 +178,7 @@ fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
     // The walk crosses the image plane often: the passes disagree somewhere.
     assert!(from_backward > 0 && from_backward < inputs.len(), "{from_backward} backward");
     assert!(mixed > 0, "no frame mixes the passes");
+    assert!(blended > 0 && blended < inputs.len(), "{blended} frames blended");
     // Without the option, or with interval sampling, the clip is the forward pass.
     for params in [
         Params { both_directions: false, ..params.clone() },
