@@ -140,11 +140,11 @@ fn a_clip_takes_each_part_from_the_pass_that_solved_it_at_the_lower_cost() {
                 assert!((got - want).abs() < 1e-6 * want, "bone {got} against {want}");
             }
             // Setting the bones back moves the mean by less than the passes lie apart.
+            let apart = (0..skeleton::NUM_JOINTS)
+                .map(|k| (pf.positions_m[k] - pb.positions_m[k]).norm())
+                .fold(0.0, f64::max);
             for j in skeleton::Joint::ALL {
                 let mean = nalgebra::center(&pf.get(j), &pb.get(j));
-                let apart = (0..skeleton::NUM_JOINTS)
-                    .map(|k| (pf.positions_m[k] - pb.positions_m[k]).norm())
-                    .fold(0.0, f64::max);
                 assert!((pose.get(j) - mean).norm() <= apart + 1e-9, "{j:?}");
             }
             continue;
