@@ -1168,10 +1168,11 @@ fn ablation_steps(base: &Params) -> Vec<(&'static str, Params)> {
     debug_assert_eq!(p, paper);
     steps.push(("+R_up", p.clone()));
     // Beyond the paper, each taken from `base`: a step only where it changes something.
-    let beyond: [(&'static str, TakeFromBase); 28] = [
+    let beyond: [(&'static str, TakeFromBase); 29] = [
         ("+head", |p, b| p.corrections.head_front = b.corrections.head_front),
         ("+ankle", |p, b| p.corrections.ankle_deeper = b.corrections.ankle_deeper),
         ("+wrist", |p, b| p.corrections.wrist_front = b.corrections.wrist_front),
+        ("+wrist torso", |p, b| p.corrections.wrist_in_torso = b.corrections.wrist_in_torso),
         ("+knee", |p, b| p.terms.knee_deeper = b.terms.knee_deeper),
         ("+elbow", |p, b| p.terms.elbow_deeper = b.terms.elbow_deeper),
         ("+orientation", |p, b| p.terms.orientation = b.terms.orientation),
@@ -1440,6 +1441,7 @@ mod tests {
                 "+head",
                 "+ankle",
                 "+wrist",
+                "+wrist torso",
                 "+knee",
                 "+elbow",
                 "+orientation",

@@ -384,3 +384,67 @@ fn leaf_to_front(pose: &mut Pose3, leaf: Joint, behind_only: bool) -> Correction
 pub fn correct_wrist(pose: &mut Pose3, side: Side) -> Correction {
     leaf_to_front(pose, arm_joints(side)[2], true)
 }
+
+/// The torso as a box in the body's frame, for [`correct_wrist_in_torso`]:
+/// from the Waist up the spine to the Neck, and `half_depth` of the spine's
+/// length in front of and behind the spine, `half_width` of it to either side.
+/// The body's left is the mean of the shoulders' and the hips' axes, square to
+/// the spine; its front is left x up, as [`front`]'s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TorsoBox {
+    /// Half the box's depth along the body's front, over the spine's length.
+    /// Default: `0.25` (about 12 cm for a 0.5 m spine).
+    pub half_depth: f64,
+    /// Half the box's width along the body's left, over the spine's length.
+    /// Default: `0.3` (about 15 cm).
+    pub half_width: f64,
+}
+
+impl Default for TorsoBox {
+    fn default() -> Self {
+        Self { half_depth: 0.25, half_width: 0.3 }
+    }
+}
+
+impl TorsoBox {
+    /// Whether `p` lies inside the box of `pose`'s torso; `false` where the
+    /// spine or the body's left is degenerate.
+    pub fn contains(&self, pose: &Pose3, p: &Point3<f64>) -> bool {
+        let waist = pose.get(Joint::Waist);
+        let spine = pose.get(Joint::Neck) - waist;
+        let across = (pose.get(Joint::LeftShoulder) - pose.get(Joint::RightShoulder))
+            + (pose.get(Joint::LeftHip) - pose.get(Joint::RightHip));
+        let (Some(up), length) = (unit(spine), spine.norm()) else { return false };
+        let Some(left) = unit(across - up * across.dot(&up)) else { return false };
+        let r = (p - waist) / length;
+        (0.0..1.0).contains(&r.dot(&up))
+            && r.dot(&left.cross(&up)).abs() < self.half_depth
+            && r.dot(&left).abs() < self.half_width
+    }
+}
+
+/// The wrist taken out of the torso (not in the paper; docs/pipeline.md): a
+/// hand cannot be inside the chest. When the wrist of `side` lies inside the
+/// torso's [`TorsoBox`] and its depth flip about the elbow does not, the flip
+/// is adopted. The wrist is a leaf of the skeleton, so the flip moves nothing
+/// else, and it keeps the wrist's 2D projection and forearm length. On
+/// Human3.6M's truth the flip of the true wrist about its true elbow lies in
+/// the box, and the wrist does not, in 12-14 % of the frames where the side
+/// matters; the true wrist lies in it in 1.4-1.6 %.
+pub fn correct_wrist_in_torso(pose: &mut Pose3, side: Side, torso: &TorsoBox) -> Correction {
+    let [_, e, w] = arm_joints(side);
+    let (elbow, wrist) = (pose.get(e), pose.get(w));
+    if !torso.contains(pose, &wrist) {
+        return Correction::Kept;
+    }
+    match dual_point(&wrist, &elbow) {
+        Some(flipped) if !torso.contains(pose, &flipped) => {
+            pose.positions_m[w.index()] = flipped;
+            Correction::Corrected {
+                candidate: Candidate::FlipEnd,
+                previous: [Some((w, wrist)), None],
+            }
+        }
+        _ => Correction::Unresolved,
+    }
+}

@@ -12,16 +12,17 @@
 //! [`orientation_score`] is Eq. 11 on a 2D pose; [`correct_leg`],
 //! [`correct_arm`] and [`correct_neck`] are Section 3.3's searches, and each says
 //! what it changed; [`correct_head`] puts a face point on the more forward of
-//! its two solutions about the Neck.
+//! its two solutions about the Neck, [`correct_wrist`] and
+//! [`correct_wrist_in_torso`] a hand out of the chest.
 //!
 //! This crate does not build the per-frame graph or run the solver; that is the
 //! pipeline's job.
 #![warn(clippy::print_stdout, clippy::print_stderr, clippy::unwrap_used)]
 
 pub use crate::correction::{
-    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_head,
-    correct_leg, correct_neck, correct_wrist, front, is_arm_reversed, is_leg_reversed, leg_joints,
-    neck_confidence,
+    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, TorsoBox, correct_arm,
+    correct_head, correct_leg, correct_neck, correct_wrist, correct_wrist_in_torso, front,
+    is_arm_reversed, is_leg_reversed, leg_joints, neck_confidence,
 };
 pub use crate::edges::{
     AxisOrder, BoneLength, DepthOrder, JointVertex, LegSuppression, MIN_DEPTH, Reprojection,

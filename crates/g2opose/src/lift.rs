@@ -236,6 +236,7 @@ impl FrameDiagnostics {
             [
                 (["left_ankle", "right_ankle"], c.ankles),
                 (["left_wrist", "right_wrist"], c.wrists),
+                (["left_wrist_torso", "right_wrist_torso"], c.wrists_in_torso),
                 (["left_ankle_floor", "right_ankle_floor"], c.floor_ankles),
             ]
             .into_iter()

@@ -3,8 +3,9 @@
 use camera::{Camera, Intersections, Ray};
 use constraints::{
     ArmRules, AxisOrder, BoneLength, Correction, DepthOrder, LegRules, LegSuppression, NeckRules,
-    OrientationWeights, Reprojection, ShoulderHipParallel, Side, SquareToAxis, correct_arm,
-    correct_head, correct_leg, correct_neck, correct_wrist, orientation_score,
+    OrientationWeights, Reprojection, ShoulderHipParallel, Side, SquareToAxis, TorsoBox,
+    correct_arm, correct_head, correct_leg, correct_neck, correct_wrist, correct_wrist_in_torso,
+    orientation_score,
 };
 use graphopt::{
     Derivatives, Edge, EdgeId, Graph, Information, Jacobians, LinearSolver, VertexId, Vertices,
@@ -59,6 +60,9 @@ pub struct Corrections {
     /// Left and right wrist moved to the front of the Neck
     /// (`Params::corrections.wrist_front`; not in the paper).
     pub wrists: [bool; 2],
+    /// Left and right wrist taken out of the torso
+    /// (`Params::corrections.wrist_in_torso`; not in the paper).
+    pub wrists_in_torso: [bool; 2],
     /// Left and right ankle moved above the floor under the clip
     /// ([`crate::scene::floor_ankles`]) or, in a stream, under the frames so
     /// far ([`crate::scene::FloorFollower`]; `Params::floor_ankles_pitch_deg`;
@@ -78,6 +82,7 @@ impl Default for Corrections {
             head: Correction::Kept,
             ankles: [false; 2],
             wrists: [false; 2],
+            wrists_in_torso: [false; 2],
             floor_ankles: [false; 2],
         }
     }
@@ -776,6 +781,13 @@ impl Lifter {
         let mut pose = pose;
         if self.params.corrections.head_front {
             d.corrections.head = correct_head(&mut pose);
+        }
+        if self.params.corrections.wrist_in_torso {
+            let torso = TorsoBox::default();
+            for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+                d.corrections.wrists_in_torso[k] =
+                    correct_wrist_in_torso(&mut pose, side, &torso).changed();
+            }
         }
         if self.params.corrections.wrist_front {
             for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {

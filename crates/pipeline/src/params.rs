@@ -446,6 +446,13 @@ pub struct Corrections {
     /// in 86-95 % of the frames where one of them lies behind
     /// (docs/pipeline.md). Default: on.
     pub wrist_front: bool,
+    /// After the solves, before [`Corrections::wrist_front`], take each wrist
+    /// out of the torso: a wrist inside the torso's box whose depth flip about
+    /// the elbow lies outside it is flipped
+    /// ([`constraints::correct_wrist_in_torso`] with the default
+    /// [`constraints::TorsoBox`]; not in the paper): a hand cannot be inside
+    /// the chest (docs/pipeline.md). Default: on.
+    pub wrist_in_torso: bool,
 }
 
 impl Default for Params {
@@ -535,6 +542,7 @@ impl Default for Corrections {
             head_front: true,
             ankle_deeper: true,
             wrist_front: true,
+            wrist_in_torso: true,
         }
     }
 }
@@ -568,6 +576,7 @@ impl Params {
         p.corrections.head_front = false;
         p.corrections.ankle_deeper = false;
         p.corrections.wrist_front = false;
+        p.corrections.wrist_in_torso = false;
         p.terms.knee_deeper = 0.0;
         p.terms.elbow_deeper = 0.0;
         p.terms.elbow_lateral = 0.0;

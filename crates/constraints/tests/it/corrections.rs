@@ -3,8 +3,9 @@
 
 use camera::dual_point;
 use constraints::{
-    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, correct_arm, correct_head,
-    correct_leg, correct_neck, correct_wrist, front, is_arm_reversed, is_leg_reversed,
+    ArmRules, Candidate, Correction, LegRules, NeckRules, Side, TorsoBox, correct_arm,
+    correct_head, correct_leg, correct_neck, correct_wrist, correct_wrist_in_torso, front,
+    is_arm_reversed, is_leg_reversed,
 };
 use nalgebra::Point3;
 use proptest::prelude::*;
@@ -250,6 +251,21 @@ fn with_wrist(stance: Stance, side: Side, forearm: nalgebra::Vector3<f64>) -> (P
     (p, wrist)
 }
 
+prop_compose! {
+    /// A stance, a side and a 0.25 m forearm in any direction.
+    fn any_forearm()(
+        yaw in -90.0..90.0f64,
+        lean in -10.0..40.0f64,
+        left in any::<bool>(),
+        dir in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
+            .prop_map(|(x, y, z)| nalgebra::Vector3::new(x, y, z))
+            .prop_filter("a direction", |v| v.norm() > 0.1),
+    ) -> (Stance, Side, nalgebra::Vector3<f64>) {
+        let side = if left { Side::Left } else { Side::Right };
+        (Stance { yaw_deg: yaw, lean_deg: lean, ..Stance::default() }, side, dir.normalize() * 0.25)
+    }
+}
+
 proptest! {
     /// Whatever the arm, the wrist rule moves only the wrist, along its own
     /// ray at its own forearm length, never backwards along the body's front,
@@ -257,16 +273,8 @@ proptest! {
     /// nothing more.
     #[test]
     fn the_wrist_rule_only_brings_a_wrist_forward_along_its_ray(
-        yaw in -90.0..90.0f64,
-        lean in -10.0..40.0f64,
-        left in any::<bool>(),
-        (x, y, z) in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+        (stance, side, forearm) in any_forearm(),
     ) {
-        let forearm = nalgebra::Vector3::new(x, y, z);
-        prop_assume!(forearm.norm() > 0.1);
-        let forearm = forearm.normalize() * 0.25;
-        let side = if left { Side::Left } else { Side::Right };
-        let stance = Stance { yaw_deg: yaw, lean_deg: lean, ..Stance::default() };
         let (mut p, wrist) = with_wrist(stance, side, forearm);
         let before = p;
         let f = front(&p).unwrap();
@@ -312,4 +320,75 @@ fn the_wrist_rule_brings_a_hand_behind_the_chest_back_in_front() {
         flipped += 1;
     }
     assert!(flipped >= 3, "only {flipped} poses had a hand behind the chest to flip");
+}
+
+proptest! {
+    /// Whatever the arm, the torso rule moves only the wrist, along its own
+    /// ray at its own forearm length, and only out of the torso's box: a
+    /// corrected wrist was inside and is outside; a kept one was outside, or
+    /// its flip was inside too. Applied twice, it changes nothing more.
+    #[test]
+    fn the_torso_rule_takes_only_a_wrist_inside_the_chest_out(
+        (stance, side, forearm) in any_forearm(),
+    ) {
+        let (mut p, wrist) = with_wrist(stance, side, forearm);
+        let before = p;
+        let elbow = wrist.parent().unwrap();
+        let torso = TorsoBox::default();
+        let c = correct_wrist_in_torso(&mut p, side, &torso);
+        for j in Joint::ALL.into_iter().filter(|&j| j != wrist) {
+            prop_assert_eq!(p.get(j), before.get(j));
+        }
+        same_pixels(&before, &p);
+        let length = |q: &Pose3| (q.get(wrist) - q.get(elbow)).norm();
+        prop_assert!((length(&p) - length(&before)).abs() < 1e-9);
+        let inside = torso.contains(&before, &before.get(wrist));
+        match c {
+            Correction::Corrected { .. } => {
+                prop_assert!(inside);
+                prop_assert!(!torso.contains(&p, &p.get(wrist)));
+            }
+            Correction::Kept => prop_assert!(!inside),
+            Correction::Unresolved => {
+                prop_assert!(inside);
+                same_pose(&p, &before, 0.0);
+            }
+        }
+        let again = p;
+        prop_assert!(!correct_wrist_in_torso(&mut p, side, &torso).changed());
+        same_pose(&p, &again, 0.0);
+    }
+}
+
+#[test]
+fn the_torso_rule_brings_a_hand_through_the_chest_back_out() {
+    let torso = TorsoBox::default();
+    let mut restored = 0;
+    for yaw in [-60.0, -30.0, 0.0, 20.0, 45.0] {
+        let stance = Stance { yaw_deg: yaw, ..Stance::default() };
+        let p0 = pose(stance);
+        let f = front(&p0).unwrap();
+        let down = (p0.get(Joint::Waist) - p0.get(Joint::Neck)).normalize();
+        let inward = (p0.get(Joint::Neck) - p0.get(Joint::RightShoulder)).normalize();
+        // The right forearm across the belly, in front of it: the hand
+        // outside the torso, its mirror through the elbow's depth inside.
+        let grid = [0.4, 0.6, 0.8].into_iter().flat_map(|a| {
+            [0.3, 0.5, 0.7].into_iter().flat_map(move |b| [0.3, 0.6].map(|c| (a, b, c)))
+        });
+        for (a, b, c) in grid {
+            let dir = (a * inward + b * f + c * down).normalize();
+            let (mut p, wrist) = with_wrist(stance, Side::Right, 0.25 * dir);
+            let right = p;
+            let through = dual_point(&p.get(wrist), &p.get(Joint::RightElbow)).unwrap();
+            if torso.contains(&p, &p.get(wrist)) || !torso.contains(&p, &through) {
+                continue; // the hand on the belly, or both outside: nothing to decide
+            }
+            assert_eq!(correct_wrist_in_torso(&mut p, Side::Right, &torso), Correction::Kept);
+            p.positions_m[wrist.index()] = through;
+            assert!(correct_wrist_in_torso(&mut p, Side::Right, &torso).changed(), "yaw {yaw}");
+            same_pose(&p, &right, 1e-9);
+            restored += 1;
+        }
+    }
+    assert!(restored >= 10, "only {restored} poses put a hand's mirror inside the chest");
 }
