@@ -315,6 +315,17 @@ pub fn neck_confidence(pose: &Pose3, neck: &Point3<f64>, rules: &NeckRules) -> O
     Some(b_alpha + b_beta)
 }
 
+/// Moves `joint` of `pose` to `flipped`, its depth flip about its parent, and
+/// says so: the correction of the Neck and of the leaf rules.
+fn adopt_flip(pose: &mut Pose3, joint: Joint, flipped: Point3<f64>) -> Correction {
+    let previous = pose.get(joint);
+    pose.positions_m[joint.index()] = flipped;
+    Correction::Corrected {
+        candidate: Candidate::FlipEnd,
+        previous: [Some((joint, previous)), None],
+    }
+}
+
 /// The Neck correction by increasing confidence (3.3.2 (1)): the Neck's depth
 /// flip about the Waist is adopted when its confidence [`neck_confidence`] is
 /// higher than the current Neck's.
@@ -326,13 +337,7 @@ pub fn correct_neck(pose: &mut Pose3, rules: &NeckRules) -> Correction {
         return Correction::Kept;
     };
     match neck_confidence(pose, &flipped, rules) {
-        Some(b) if b > current + rules.margin => {
-            pose.positions_m[Joint::Neck.index()] = flipped;
-            Correction::Corrected {
-                candidate: Candidate::FlipEnd,
-                previous: [Some((Joint::Neck, neck)), None],
-            }
-        }
+        Some(b) if b > current + rules.margin => adopt_flip(pose, Joint::Neck, flipped),
         _ => Correction::Kept,
     }
 }
@@ -364,13 +369,7 @@ fn leaf_to_front(pose: &mut Pose3, leaf: Joint, behind_only: bool) -> Correction
         return Correction::Kept;
     }
     match dual_point(&at, &base) {
-        Some(flipped) if (flipped - neck).dot(&f) > forward => {
-            pose.positions_m[leaf.index()] = flipped;
-            Correction::Corrected {
-                candidate: Candidate::FlipEnd,
-                previous: [Some((leaf, at)), None],
-            }
-        }
+        Some(flipped) if (flipped - neck).dot(&f) > forward => adopt_flip(pose, leaf, flipped),
         _ => Correction::Kept,
     }
 }
@@ -438,13 +437,7 @@ pub fn correct_wrist_in_torso(pose: &mut Pose3, side: Side, torso: &TorsoBox) ->
         return Correction::Kept;
     }
     match dual_point(&wrist, &elbow) {
-        Some(flipped) if !torso.contains(pose, &flipped) => {
-            pose.positions_m[w.index()] = flipped;
-            Correction::Corrected {
-                candidate: Candidate::FlipEnd,
-                previous: [Some((w, wrist)), None],
-            }
-        }
+        Some(flipped) if !torso.contains(pose, &flipped) => adopt_flip(pose, w, flipped),
         _ => Correction::Unresolved,
     }
 }

@@ -251,6 +251,19 @@ fn with_wrist(stance: Stance, side: Side, forearm: nalgebra::Vector3<f64>) -> (P
     (p, wrist)
 }
 
+/// A leaf rule moved nothing but `leaf`, and that along its own ray (the same
+/// pixel) at its own bone length.
+#[track_caller]
+fn only_the_leaf_moved(before: &Pose3, after: &Pose3, leaf: Joint) {
+    for j in Joint::ALL.into_iter().filter(|&j| j != leaf) {
+        assert_eq!(after.get(j), before.get(j), "{j:?} moved");
+    }
+    same_pixels(before, after);
+    let parent = leaf.parent().unwrap();
+    let length = |q: &Pose3| (q.get(leaf) - q.get(parent)).norm();
+    assert!((length(after) - length(before)).abs() < 1e-9, "{leaf:?}'s bone changed length");
+}
+
 prop_compose! {
     /// A stance, a side and a 0.25 m forearm in any direction.
     fn any_forearm()(
@@ -279,14 +292,8 @@ proptest! {
         let before = p;
         let f = front(&p).unwrap();
         let neck = p.get(Joint::Neck);
-        let elbow = wrist.parent().unwrap();
         let c = correct_wrist(&mut p, side);
-        for j in Joint::ALL.into_iter().filter(|&j| j != wrist) {
-            prop_assert_eq!(p.get(j), before.get(j));
-        }
-        same_pixels(&before, &p);
-        let length = |q: &Pose3| (q.get(wrist) - q.get(elbow)).norm();
-        prop_assert!((length(&p) - length(&before)).abs() < 1e-9);
+        only_the_leaf_moved(&before, &p, wrist);
         let forward = |q: &Pose3| (q.get(wrist) - neck).dot(&f);
         prop_assert!(forward(&p) >= forward(&before));
         if c.changed() {
@@ -333,15 +340,9 @@ proptest! {
     ) {
         let (mut p, wrist) = with_wrist(stance, side, forearm);
         let before = p;
-        let elbow = wrist.parent().unwrap();
         let torso = TorsoBox::default();
         let c = correct_wrist_in_torso(&mut p, side, &torso);
-        for j in Joint::ALL.into_iter().filter(|&j| j != wrist) {
-            prop_assert_eq!(p.get(j), before.get(j));
-        }
-        same_pixels(&before, &p);
-        let length = |q: &Pose3| (q.get(wrist) - q.get(elbow)).norm();
-        prop_assert!((length(&p) - length(&before)).abs() < 1e-9);
+        only_the_leaf_moved(&before, &p, wrist);
         let inside = torso.contains(&before, &before.get(wrist));
         match c {
             Correction::Corrected { .. } => {
