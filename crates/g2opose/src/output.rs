@@ -158,14 +158,20 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     Ok(())
 }
 
-/// One row per person, frame and joint:
-/// `person,frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap`. Coordinates are
-/// empty for a gap and pixels empty for an undetected joint.
+/// The CSV header: [`csv`] writes one row per person, frame and joint.
+const CSV_HEADER: &str = "person,frame,name,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap";
+
+/// One row per person, frame and joint ([`CSV_HEADER`]). `name` is the input's
+/// name for the frame (an OpenPose file, a COCO image id; empty where the
+/// input has none), quoted as RFC 4180 quotes a field where it holds a comma,
+/// a quote or a line break. Coordinates are empty for a gap and pixels empty
+/// for an undetected joint.
 fn csv(clip: &LiftedClip) -> String {
-    let mut s = String::from("person,frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap\n");
+    let mut s = format!("{CSV_HEADER}\n");
     for (f, person) in clip.people.iter().flat_map(|p| p.frames.iter().map(move |f| (f, p.id))) {
+        let frame_name = csv_field(f.name.as_deref().unwrap_or(""));
         for (j, name) in clip.joints.iter().enumerate() {
-            let _ = write!(s, "{person},{},{name},", f.index);
+            let _ = write!(s, "{person},{},{frame_name},{name},", f.index);
             match &f.joints_m {
                 Some(p) => {
                     let _ = write!(s, "{:.6},{:.6},{:.6},", p[j][0], p[j][1], p[j][2]);
@@ -182,6 +188,16 @@ fn csv(clip: &LiftedClip) -> String {
         }
     }
     s
+}
+
+/// `text` as one CSV field: as it is, or quoted with its quotes doubled where
+/// it holds a comma, a quote or a line break.
+fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
+    } else {
+        text.into()
+    }
 }
 
 /// A node of the BVH hierarchy: a model joint, or a zero-offset helper at its
@@ -496,6 +512,22 @@ mod tests {
             for j in Joint::ALL {
                 prop_assert!((back[j.index()] - pose.get(j).coords).norm() < 1e-9);
             }
+        }
+    }
+
+    proptest! {
+        /// Any frame name, commas, quotes and line breaks included, reads back
+        /// from its CSV field as itself, as one field, with an independent
+        /// reader.
+        #[test]
+        fn any_frame_name_reads_back_from_its_csv_field(name in "[ -~\r\n\t\u{e9}\u{4e2d}]{0,24}") {
+            let line = format!("0,{},Waist\n", csv_field(&name));
+            let mut reader = csv::ReaderBuilder::new().has_headers(false).from_reader(line.as_bytes());
+            let rows: Vec<csv::StringRecord> = reader.records().collect::<Result<_, _>>().unwrap();
+            prop_assert_eq!(rows.len(), 1);
+            prop_assert_eq!(rows[0].len(), 3);
+            prop_assert_eq!(&rows[0][1], name.as_str());
+            prop_assert_eq!(&rows[0][2], "Waist");
         }
     }
 

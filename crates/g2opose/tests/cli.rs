@@ -290,13 +290,17 @@ fn openpose_directory_lifts_to_json_csv_and_bvh() {
     assert!(stderr(&o).is_empty(), "--quiet printed {}", stderr(&o));
     let csv = std::fs::read_to_string(&csv_out).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "person,frame,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap");
+    assert_eq!(lines[0], "person,frame,name,joint,x_m,y_m,z_m,u_px,v_px,confidence,gap");
     assert_eq!(lines.len(), 1 + 60 * 15);
-    assert!(lines[1].starts_with("0,0,Waist,") && lines[15].starts_with("0,0,RightAnkle,"));
+    assert!(lines[1].starts_with("0,0,clip_000000000000_keypoints.json,Waist,"));
+    assert!(lines[15].starts_with("0,0,clip_000000000000_keypoints.json,RightAnkle,"));
+    // Each row names its frame's file, as the JSON does.
+    let row: Vec<&str> = lines[1 + 15 * 3].split(',').collect();
+    assert_eq!(row[..4], ["0", "3", "clip_000000000003_keypoints.json", "Waist"]);
     // The CSV holds the JSON's numbers.
     let row: Vec<&str> = lines[1 + 15 * 5 + 4].split(',').collect();
     let j = joints_of(&v, 5);
-    for (k, x) in row[3..6].iter().enumerate() {
+    for (k, x) in row[4..7].iter().enumerate() {
         assert!((x.parse::<f64>().unwrap() - j[3 * 4 + k]).abs() < 1e-5);
     }
 
@@ -533,7 +537,7 @@ fn mediapipe_own_format_h36m_and_stdin_agree() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = String::from_utf8(o.stdout).unwrap();
     assert_eq!(csv.lines().count(), 1 + 30 * 15);
-    let x: f64 = csv.lines().nth(1).unwrap().split(',').nth(3).unwrap().parse().unwrap();
+    let x: f64 = csv.lines().nth(1).unwrap().split(',').nth(4).unwrap().parse().unwrap();
     assert!((x - joints_of(&from_file, 0)[0]).abs() < 1e-5);
 
     // A Human3.6M detection file (16 joints, two numbers each).
@@ -2078,6 +2082,32 @@ fn alphapose_results_follow_idx_in_file_name_order() {
     let k = &people[0]["frames"][12]["keypoints_px"][Joint::LeftWrist.index()];
     let want = frames[12].get(Joint::LeftWrist).unwrap().pixel();
     assert!((k[0].as_f64().unwrap() - want.x).abs() < 1e-6);
+
+    // The CSV names each row's image, so that rows join back to the frames
+    // (read by an independent CSV reader).
+    let csv_out = dir.join("poses.csv");
+    let o = run(&[
+        "lift",
+        "-i",
+        input.to_str().unwrap(),
+        "--image-size",
+        "1000x1000",
+        "-o",
+        csv_out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut reader = csv::Reader::from_path(&csv_out).unwrap();
+    let header = reader.headers().unwrap().clone();
+    assert_eq!(header.iter().take(4).collect::<Vec<_>>(), ["person", "frame", "name", "joint"]);
+    let rows: Vec<csv::StringRecord> = reader.records().collect::<Result<_, _>>().unwrap();
+    assert_eq!(rows.len(), 2 * 30 * 15);
+    for (i, row) in rows.iter().enumerate() {
+        let (person, frame) = (i / (30 * 15), i / 15 % 30);
+        assert_eq!(row[0], people[person]["id"].to_string());
+        assert_eq!(row[1], frame.to_string());
+        assert_eq!(row[2], expected[frame]);
+    }
 }
 
 /// A detector that jitters by 5 px: `g2opose lift` measures the jitter, says
