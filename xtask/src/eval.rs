@@ -491,6 +491,12 @@ pub(crate) struct Scores {
     pub(crate) rejected: [usize; 2],
     /// Head corrections made (`corrections.head_front`).
     pub(crate) head_flips: usize,
+    /// How a whole clip's two passes made its frames (`both_directions`,
+    /// `blend_cost_ratio`): frames whose legs, and whose upper body, came from
+    /// the backward pass, and frames that are the mean of the two.
+    pub(crate) backward_legs: usize,
+    pub(crate) backward_upper: usize,
+    pub(crate) blended: usize,
     /// Eq. 37 over the kept frames with each frame scaled by its own lifted
     /// Waist depth (`d_gt / z`) instead of the supposed depth: (sum mm, frames).
     pub(crate) own_depth: (f64, usize),
@@ -1070,6 +1076,9 @@ fn score_view(
         sc.swapped_legs += usize::from(d.swaps[1]);
         sc.failed += usize::from(d.failed);
         sc.head_flips += usize::from(d.corrections.head.changed());
+        sc.backward_legs += usize::from(d.backward[0]);
+        sc.backward_upper += usize::from(d.backward[1]);
+        sc.blended += usize::from(d.blended);
         if d.solved {
             sc.iterations[0] += d.legs.iterations;
             sc.iterations[1] += d.upper.iterations;
@@ -1357,8 +1366,9 @@ pub(crate) struct Summary<'a> {
 }
 
 /// The keys an evaluation report must have (issue 6), as JSON pointers.
-const REPORT_KEYS: [&str; 17] = [
+const REPORT_KEYS: [&str; 18] = [
     "/input",
+    "/passes/blended",
     "/floor_scale_error/true_pitch_no_roll/p50",
     "/subjects",
     "/frames_total",

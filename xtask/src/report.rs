@@ -142,6 +142,14 @@ pub(crate) fn markdown(s: &Summary<'_>, plots: Option<&Plots>) -> String {
         "| frames lifted / re-initializations / gaps / solved out of regime | {} / {} / {} / {} | – |\n",
         m.lifted_frames, m.reinitialized, m.gaps, m.out_of_regime
     );
+    let share = |n: usize| 100.0 * n as f64 / m.lifted_frames.max(1) as f64;
+    let _ = writeln!(
+        out,
+        "Two passes (`both_directions`, `blend_cost_ratio`): legs from the backward pass in {:.1} % of the frames, the upper body in {:.1} %, the mean of the two in {:.1} %.\n",
+        share(m.backward_legs),
+        share(m.backward_upper),
+        share(m.blended)
+    );
     let q = m.reprojection_quantiles(&[0.5, 0.9, 0.99, 1.0]);
     let _ = writeln!(
         out,
@@ -351,6 +359,10 @@ pub(crate) fn json(s: &Summary<'_>) -> Value {
         "reinitializations": m.reinitialized,
         "gaps": m.gaps,
         "frames_out_of_regime": m.out_of_regime,
+        "passes": {
+            "note": "frames of the whole clip's two passes (both_directions, blend_cost_ratio): legs and upper body from the backward pass, and the mean of the two",
+            "backward_legs": m.backward_legs, "backward_upper": m.backward_upper, "blended": m.blended,
+        },
         "guards": {
             "jumps": m.jumps, "retried": m.retried, "swapped_arms": m.swapped_arms,
             "swapped_legs": m.swapped_legs, "failed": m.failed,
