@@ -2056,16 +2056,12 @@ fn alphapose_results_follow_idx_in_file_name_order() {
     dets.reverse();
     let input = dir.join("alphapose-results.json");
     write(&input, &Value::Array(dets));
+    let lift_to = |out: &Path| {
+        let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
+        run(&["lift", "-i", i, "--image-size", "1000x1000", "-o", o, "-q"])
+    };
     let out = dir.join("poses.json");
-    let o = run(&[
-        "lift",
-        "-i",
-        input.to_str().unwrap(),
-        "--image-size",
-        "1000x1000",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let o = lift_to(&out);
     assert!(o.status.success(), "{}", stderr(&o));
     let v = read_json(&out);
     let people = v["people"].as_array().unwrap();
@@ -2086,16 +2082,7 @@ fn alphapose_results_follow_idx_in_file_name_order() {
     // The CSV names each row's image, so that rows join back to the frames
     // (read by an independent CSV reader).
     let csv_out = dir.join("poses.csv");
-    let o = run(&[
-        "lift",
-        "-i",
-        input.to_str().unwrap(),
-        "--image-size",
-        "1000x1000",
-        "-o",
-        csv_out.to_str().unwrap(),
-        "-q",
-    ]);
+    let o = lift_to(&csv_out);
     assert!(o.status.success(), "{}", stderr(&o));
     let mut reader = csv::Reader::from_path(&csv_out).unwrap();
     let header = reader.headers().unwrap().clone();
